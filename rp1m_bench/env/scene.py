@@ -1,0 +1,127 @@
+"""The piano and two Shadow hands, built from robopianist's models and compiled once.
+
+robopianist's composer entities assemble the MJCF (stage, 88-key piano, Shadow hands E3M5 with
+RoboPianist's reduced action space and gravity compensation); from then on the simulation runs on
+a raw `mujoco.MjModel`, with index tables precomputed here, so that a control step costs little
+more than its ten physics steps.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+from dm_control.mjcf import commit_defaults
+
+PHYSICS_TIMESTEP = 0.005
+CONTROL_TIMESTEP = 0.05
+N_SUBSTEPS = round(CONTROL_TIMESTEP / PHYSICS_TIMESTEP)
+KEY_ACTIVATION_THRESHOLD = 0.00872665  # rad (0.5 deg): robopianist's pressed-key threshold
+SUSTAIN_THRESHOLD = 0.5
+FINGER_NAMES = tuple(
+    f"{hand}_{finger}"
+    for hand in ("rh", "lh")
+    for finger in ("thumb", "index", "middle", "ring", "little")
+)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled piano-and-hands model and where its parts live in MjModel/MjData arrays.
+
+    Hands are ordered [right, left]; fingers 0-4 are the right thumb..little, 5-9 the left.
+    """
+
+    model: mujoco.MjModel
+    key_qpos: np.ndarray  # (88,) qpos address of each key's hinge
+    key_range: np.ndarray  # (88, 2) hinge range
+    key_geom: np.ndarray  # (88,) the key's geom
+    key_press_offset: np.ndarray  # (88, 3) press point relative to the key geom's centre
+    hand_qpos: np.ndarray  # (46,) right hand's 23 joints then the left's
+    fingertip_site: np.ndarray  # (10,) fingertip sites
+    hand_actuators: np.ndarray  # (38,) right hand's 19 actuators then the left's
+    action_low: np.ndarray  # (39,) including sustain in [0, 1]
+    action_high: np.ndarray
+    forearm_geoms: tuple[np.ndarray, np.ndarray]  # collision geoms of each forearm body
+    finger_geoms: tuple[np.ndarray, ...]  # (10,) geoms of each finger's links
+    hand_root_body: np.ndarray  # (2,) body moved to shift a hand's start position
+    joint_names: tuple[str, ...]  # (46,)
+    actuator_names: tuple[str, ...]  # (38,)
+
+
+@functools.lru_cache(maxsize=1)
+def _build_mjcf():
+    from robopianist.models.arenas import stage
+    from robopianist.suite.tasks import base
+
+    task = base.PianoTask(
+        arena=stage.Stage(),
+        gravity_compensation=True,
+        reduced_action_space=True,
+        change_color_on_activation=False,
+        physics_timestep=PHYSICS_TIMESTEP,
+        control_timestep=CONTROL_TIMESTEP,
+    )
+    hands = (task.right_hand, task.left_hand)
+    for hand in hands:  # no hand-hand collisions: same contype, no conaffinity (piano has both)
+        for geom in hand.mjcf_model.find_all("geom"):
+            commit_defaults(geom, ["contype", "conaffinity"])
+            if geom.contype == 0 and geom.conaffinity == 0:
+                continue
+            geom.conaffinity = 0
+            geom.contype = 1
+    return task
+
+
+def build_scene() -> Scene:
+    """Returns a freshly compiled scene (each environment owns its model)."""
+    task = _build_mjcf()
+    physics = mjcf.Physics.from_mjcf_model(task.root_entity.mjcf_model)
+    model = physics.model.ptr
+    model.opt.timestep = PHYSICS_TIMESTEP
+    hands = (task.right_hand, task.left_hand)
+    piano = task.piano
+
+    key_geom = np.asarray(physics.bind(piano._key_geoms).element_id)
+    size = model.geom_size[key_geom]
+    offset = np.zeros((len(key_geom), 3))
+    offset[:, 0] = 0.35 * size[:, 0]  # toward the key's free front end
+    offset[:, 2] = 0.5 * size[:, 2]  # on its top surface
+
+    hand_actuators = np.concatenate([physics.bind(h.actuators).element_id for h in hands])
+    ctrl_range = model.actuator_ctrlrange[hand_actuators]
+
+    def body_geoms(body_ids) -> np.ndarray:
+        return np.flatnonzero(np.isin(model.geom_bodyid, body_ids))
+
+    def finger_bodies(tip_body: int) -> list[int]:
+        chain = [tip_body]
+        while not mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.body_parentid[chain[-1]]).endswith("palm"):
+            chain.append(int(model.body_parentid[chain[-1]]))
+        return chain
+
+    tips = [int(i) for h in hands for i in physics.bind(h.fingertip_bodies).element_id]
+    forearm_bodies = [int(physics.bind(h.root_body).element_id) for h in hands]
+    return Scene(
+        model=model,
+        key_qpos=np.asarray(physics.bind(piano.joints).qposadr),
+        key_range=np.asarray(model.jnt_range[physics.bind(piano.joints).element_id]),
+        key_geom=key_geom,
+        key_press_offset=offset,
+        hand_qpos=np.concatenate([physics.bind(h.joints).qposadr for h in hands]),
+        fingertip_site=np.concatenate([physics.bind(h.fingertip_sites).element_id for h in hands]),
+        hand_actuators=hand_actuators,
+        action_low=np.append(ctrl_range[:, 0], 0.0),
+        action_high=np.append(ctrl_range[:, 1], 1.0),
+        forearm_geoms=tuple(
+            np.intersect1d(body_geoms([b]), np.flatnonzero(model.geom_contype | model.geom_conaffinity))
+            for b in forearm_bodies
+        ),
+        finger_geoms=tuple(body_geoms(finger_bodies(tip)) for tip in tips),
+        hand_root_body=np.asarray(forearm_bodies),
+        joint_names=tuple(j.full_identifier for h in hands for j in h.joints),
+        actuator_names=tuple(a.full_identifier for h in hands for a in h.actuators),
+    )

@@ -1,0 +1,72 @@
+"""The one actor interface that collection and evaluation use, and the floor actors.
+
+An actor spec is a string, so that it can be sent to worker processes: `none`, `random`, and,
+as later stages register them, `expert`, `specialist:PATH`, `policy:DIR`.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol
+
+import numpy as np
+
+from rp1m_bench.errors import ActorError
+
+
+class Actor(Protocol):
+    """Maps observations to 39-dim actions, one song at a time."""
+
+    name: str
+
+    def reset(self, env, seed: int) -> None:
+        """Prepares for a new episode of `env` (a PianoEnv, already reset)."""
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Returns the action for this observation."""
+
+
+class NoneActor:
+    """Presses nothing: holds the initial pose, sustain up. Scores the share of silent steps."""
+
+    name = "none"
+
+    def reset(self, env, seed: int) -> None:
+        self._action = env.hold_action()
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        return self._action
+
+
+class RandomActor:
+    """Uniformly random actions within the action bounds, reproducible from the seed."""
+
+    name = "random"
+
+    def reset(self, env, seed: int) -> None:
+        spec = env.action_spec()
+        self._low, self._high = spec.minimum, spec.maximum
+        self._rng = np.random.default_rng(seed)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        return self._rng.uniform(self._low, self._high)
+
+
+ActorFactory = Callable[[str], Actor]
+_REGISTRY: dict[str, ActorFactory] = {
+    "none": lambda arg: NoneActor(),
+    "random": lambda arg: RandomActor(),
+}
+FLOORS = ("none", "random")
+
+
+def register_actor(kind: str, factory: ActorFactory) -> None:
+    """Makes `kind` or `kind:ARG` specs build actors with factory(ARG)."""
+    _REGISTRY[kind] = factory
+
+
+def make_actor(spec: str) -> Actor:
+    """Returns the actor a spec names; raises ActorError listing the known kinds otherwise."""
+    kind, _, arg = spec.partition(":")
+    if kind not in _REGISTRY:
+        raise ActorError(f"unknown actor {spec!r}; known kinds: {sorted(_REGISTRY)}")
+    return _REGISTRY[kind](arg)

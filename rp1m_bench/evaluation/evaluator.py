@@ -1,0 +1,214 @@
+"""The shared evaluator: roll out any actor on songs and score it with the key-press metric."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import traceback
+import zlib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rp1m_bench.env import EnvConfig, PianoEnv
+from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation import metrics
+from rp1m_bench.evaluation.actors import Actor, make_actor
+from rp1m_bench.music import Song, load_song
+
+METRIC_KEYS = (
+    "precision", "recall", "f1", "sustain_precision", "sustain_recall", "sustain_f1",
+    "onset_precision", "onset_recall", "onset_f1",
+)
+
+
+def song_seed(seed: int, song_id: str) -> int:
+    """Returns the episode seed of a song: fixed by the run's seed and the song id."""
+    return zlib.crc32(f"{seed}:{song_id}".encode())
+
+
+@dataclass
+class Rollout:
+    """One episode: what was done, what sounded, and what the reward saw."""
+
+    song: Song
+    seed: int
+    actions: np.ndarray  # (T, 39) as executed, after sanitising
+    pressed: np.ndarray  # (T, 88) bool key activations after each step
+    sustain: np.ndarray  # (T,) bool
+    rewards: np.ndarray  # (T,)
+    fingering: np.ndarray  # (T, 10) key per finger, -1 for none
+    observations: np.ndarray | None = None  # (T, 1144) the observation each action answered
+    nonfinite_actions: int = 0  # steps where the actor returned NaN or inf
+    clipped_actions: int = 0  # steps where it returned values outside the bounds
+
+    def metrics(self) -> dict[str, float]:
+        """Returns the episode's key-press, sustain and onset metrics."""
+        return metrics.episode_metrics(
+            self.pressed, self.song.notes, self.sustain, self.song.sustain, self.song.control_timestep
+        )
+
+
+def rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool = False) -> Rollout:
+    """Returns the episode of `actor` on the env's song; bad actions are repaired and counted.
+
+    NaN entries take the previous action's value, and everything is clipped to the bounds, so an
+    actor's numerical failure shows in the counts instead of crashing the run.
+    """
+    song = env.song
+    spec = env.action_spec()
+    low, high = spec.minimum, spec.maximum
+    ts = env.reset(seed=seed)
+    actor.reset(env, seed)
+    steps = song.n_steps
+    actions = np.zeros((steps, len(low)))
+    pressed = np.zeros((steps, 88), dtype=bool)
+    sustain = np.zeros(steps, dtype=bool)
+    rewards = np.zeros(steps)
+    fingering = np.full((steps, 10), -1, dtype=np.int64)
+    observations = np.zeros((steps, len(ts.observation)), dtype=np.float32) if keep_observations else None
+    previous = env.hold_action()
+    nonfinite = clipped = 0
+    for t in range(steps):
+        if observations is not None:
+            observations[t] = ts.observation
+        action = np.array(actor.act(ts.observation), dtype=np.float64, copy=True)
+        if action.shape != low.shape:
+            raise Rp1mError(f"actor {actor.name!r} returned an action of shape {action.shape}, expected {low.shape}")
+        nan = np.isnan(action)
+        if nan.any() or np.isinf(action).any():
+            nonfinite += 1
+            action[nan] = previous[nan]
+        bounded = np.clip(action, low, high)
+        if not np.array_equal(bounded, action):
+            clipped += 1
+        ts = env.step(bounded)
+        previous = bounded
+        actions[t] = bounded
+        pressed[t] = env.key_activation
+        sustain[t] = env.sustain_activation
+        rewards[t] = ts.reward
+        fingering[t] = env.fingering
+    return Rollout(song, seed, actions, pressed, sustain, rewards, fingering, observations, nonfinite, clipped)
+
+
+@dataclass
+class SongResult:
+    """One song's scores, or the error that stopped it."""
+
+    song: str
+    seed: int
+    metrics: dict[str, float] = field(default_factory=dict)
+    steps: int = 0
+    nonfinite_actions: int = 0
+    clipped_actions: int = 0
+    error: str | None = None
+
+    @property
+    def flagged(self) -> bool:
+        """Returns True when the actor's actions had to be repaired, or the song failed."""
+        return self.error is not None or self.nonfinite_actions > 0 or self.clipped_actions > 0
+
+    def to_json(self) -> dict:
+        out = {"song": self.song, "seed": self.seed, "steps": self.steps, **self.metrics}
+        out.update(
+            flagged=self.flagged,
+            nonfinite_actions=self.nonfinite_actions,
+            clipped_actions=self.clipped_actions,
+        )
+        if self.error:
+            out["error"] = self.error
+        return out
+
+
+_WORKER_ENVS: dict = {}
+
+
+def evaluate_song(
+    actor_spec: str | Actor,
+    song_id: str,
+    seed: int = 0,
+    config: EnvConfig | None = None,
+    midi_dir: Path | None = None,
+) -> SongResult:
+    """Returns one song's result; any failure is recorded in it rather than raised."""
+    episode_seed = song_seed(seed, song_id)
+    try:
+        config = config or EnvConfig()
+        env = _WORKER_ENVS.get(config)
+        if env is None:
+            env = _WORKER_ENVS[config] = PianoEnv(config=config)
+        env.set_song(load_song(song_id, midi_dir=midi_dir))
+        actor = make_actor(actor_spec) if isinstance(actor_spec, str) else actor_spec
+        episode = rollout(env, actor, episode_seed)
+        return SongResult(
+            song_id, episode_seed, episode.metrics(), env.song.n_steps,
+            episode.nonfinite_actions, episode.clipped_actions,
+        )
+    except Rp1mError as exc:
+        return SongResult(song_id, episode_seed, error=str(exc))
+    except Exception as exc:  # one broken song or actor must not end a hundred-song run
+        detail = traceback.format_exception_only(type(exc), exc)[-1].strip()
+        return SongResult(song_id, episode_seed, error=f"{song_id}: {detail}")
+
+
+def mean_metrics(results: list[SongResult]) -> dict[str, float]:
+    """Returns the mean of each metric over the songs that were scored."""
+    scored = [r.metrics for r in results if r.error is None]
+    return {k: float(np.mean([m[k] for m in scored])) for k in METRIC_KEYS} if scored else {}
+
+
+def evaluate(
+    actor_spec: str,
+    song_ids: list[str],
+    seed: int = 0,
+    config: EnvConfig | None = None,
+    workers: int | None = None,
+    midi_dir: Path | None = None,
+    progress: bool = True,
+) -> list[SongResult]:
+    """Returns per-song results (in the order of `song_ids`), spread over worker processes."""
+    workers = min(workers or os.cpu_count() or 1, len(song_ids))
+    results: dict[str, SongResult] = {}
+    with _progress(progress, f"{actor_spec}", len(song_ids)) as advance:
+        if workers <= 1:
+            for song_id in song_ids:
+                results[song_id] = evaluate_song(actor_spec, song_id, seed, config, midi_dir)
+                advance()
+        else:
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(workers, mp_context=context) as pool:
+                futures = {
+                    pool.submit(evaluate_song, actor_spec, s, seed, config, midi_dir): s for s in song_ids
+                }
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    advance()
+    return [results[s] for s in song_ids]
+
+
+class _progress:
+    """A rich progress bar over songs, or nothing when disabled."""
+
+    def __init__(self, enabled: bool, label: str, total: int) -> None:
+        self.enabled, self.label, self.total = enabled, label, total
+
+    def __enter__(self):
+        if not self.enabled:
+            return lambda: None
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self._bar = Progress(
+            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), console=Console(stderr=True),
+        )
+        self._bar.__enter__()
+        task = self._bar.add_task(f"eval {self.label}", total=self.total)
+        return lambda: self._bar.advance(task)
+
+    def __exit__(self, *exc) -> None:
+        if self.enabled:
+            self._bar.__exit__(*exc)

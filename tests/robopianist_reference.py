@@ -1,0 +1,45 @@
+"""Stock robopianist in RP1M's settings, as the reference our environment and metric must match."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0):
+    """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper."""
+    from robopianist import music
+    from robopianist.suite.tasks import piano_with_shadow_hands
+    from robopianist.wrappers.evaluation import MidiEvaluationWrapper
+    from mujoco_utils import composer_utils
+
+    task = piano_with_shadow_hands.PianoWithShadowHands(
+        midi=music.load(piece, stretch=1.25),
+        n_steps_lookahead=10,
+        trim_silence=True,
+        gravity_compensation=True,
+        reduced_action_space=True,
+        disable_fingering_reward=True,  # the OT term is not in the 1.0.10 release
+        disable_colorization=True,
+        disable_hand_collisions=True,
+        change_color_on_activation=False,
+    )
+    for hand in (task.right_hand, task.left_hand):
+        hand.observables.fingertip_positions.enabled = True
+    env = composer_utils.Environment(
+        task=task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=True
+    )
+    return MidiEvaluationWrapper(env)
+
+
+def rollout(env, actions: np.ndarray):
+    """Returns per-step observations (dicts), rewards and key activations of the stock env."""
+    env.reset()
+    observations, rewards, activations = [], [], []
+    for action in actions:
+        ts = env.step(action)
+        observations.append({k: np.array(v) for k, v in ts.observation.items()})
+        rewards.append(ts.reward)
+        activations.append(env.task.piano.activation.copy())
+        if ts.last():
+            break
+    return observations, np.asarray(rewards), np.asarray(activations)
