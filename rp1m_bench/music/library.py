@@ -100,7 +100,12 @@ def load_piece_goals(
                 )
         except Exception:  # a torn cache file is rebuilt, never trusted
             path.unlink(missing_ok=True)
-    goals = goals_lib.piece_goals(sources.load_sequence(piece, midi_dir), piece, settings)
+    try:
+        goals = goals_lib.piece_goals(sources.load_sequence(piece, midi_dir), piece, settings)
+    except SongError:
+        raise
+    except Exception as exc:  # whatever a parser throws, the batch must go on without this piece
+        raise SongError(piece, f"could not be turned into goals ({type(exc).__name__}: {exc})") from exc
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
     np.savez_compressed(tmp, notes=goals.notes, sustain=goals.sustain, fingering=goals.fingering)

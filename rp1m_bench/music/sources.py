@@ -9,6 +9,7 @@ A piece id is `<source>:<name>`:
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
@@ -110,20 +111,34 @@ def _read_score(path: Path, piece: str) -> music_pb2.NoteSequence:
         midi = translate.music21ObjectToMidiFile(score)
     except repeat.ExpanderException:
         # Badly formed repeat marks: play the score straight through instead of failing.
-        for barline in list(score.recurse().getElementsByClass("Repeat")):
-            barline.activeSite.remove(barline)
-        midi = translate.music21ObjectToMidiFile(score)
+        for kind in ("Repeat", "RepeatExpression", "RepeatBracket"):
+            for element in list(score.recurse().getElementsByClass(kind)):
+                element.activeSite.remove(element)
+        try:
+            midi = translate.music21ObjectToMidiFile(score)
+        except Exception as exc:
+            raise SongError(piece, f"{path}: music21 cannot render its repeats ({exc})") from exc
+    except Exception as exc:
+        raise SongError(piece, f"{path}: music21 cannot convert it to MIDI ({type(exc).__name__}: {exc})") from exc
     return midi_io.midi_to_note_sequence(midi.writestr())
+
+
+@functools.lru_cache(maxsize=1)
+def _corpus_files() -> tuple[str, ...]:
+    return tuple(
+        sorted(
+            {
+                path.relative_to(MUSIC21_ROOT).with_suffix("").as_posix()
+                for path in MUSIC21_ROOT.rglob("*")
+                if path.suffix.lower() in SCORE_SUFFIXES + MIDI_SUFFIXES and path.is_file()
+            }
+        )
+    )
 
 
 def corpus_pieces(prefix: str) -> list[str]:
     """Returns the music21 piece ids whose corpus path starts with `prefix` (e.g. 'bach/')."""
-    ids = []
-    for path in sorted(MUSIC21_ROOT.glob(prefix + "**/*")):
-        if path.suffix.lower() in SCORE_SUFFIXES + MIDI_SUFFIXES and path.is_file():
-            rel = path.relative_to(MUSIC21_ROOT).with_suffix("").as_posix()
-            ids.append(f"music21:{rel}")
-    return sorted(set(ids))
+    return [f"music21:{rel}" for rel in _corpus_files() if rel.startswith(prefix)]
 
 
 def folder_pieces(folder: Path) -> list[str]:

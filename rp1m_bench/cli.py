@@ -1,0 +1,241 @@
+"""`rp1m-bench`: a thin command line over the library; each command calls one function."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+from rp1m_bench.errors import Rp1mError
+
+
+def _console(stderr: bool = False):
+    from rich.console import Console
+
+    console = Console(stderr=stderr)
+    if not console.is_terminal:  # piped or captured: do not cut song ids at 80 columns
+        console = Console(stderr=stderr, width=160)
+    return console
+
+
+# -- songs ------------------------------------------------------------------------------------
+
+
+def list_songs(
+    split: str | None = None,
+    subset: int | None = None,
+    song_ids: list[str] | None = None,
+    midi_dir: Path | None = None,
+) -> tuple[list[dict], dict[str, str]]:
+    """Returns (summaries of the songs asked for, errors by input) for a split, ids or a folder."""
+    from rp1m_bench.music import load_piece, load_songs
+    from rp1m_bench.music.sources import folder_pieces
+    from rp1m_bench.music.splits import split_songs
+
+    if midi_dir is not None and not song_ids:
+        rows, errors = [], {}
+        for piece in folder_pieces(midi_dir):
+            try:
+                rows += [s.summary() for s in load_piece(piece, midi_dir=midi_dir) if s.notes.any()]
+            except Rp1mError as exc:
+                errors[piece] = str(exc)
+        return rows, errors
+    ids = song_ids or split_songs(split or "train", subset)
+    songs, errors = load_songs(ids, midi_dir=midi_dir)
+    return [s.summary() for s in songs], errors
+
+
+def _cmd_songs(args) -> int:
+    rows, errors = list_songs(args.split, args.subset, args.songs, args.midi_dir)
+    if args.json:
+        print(json.dumps({"songs": rows, "errors": errors}, indent=2))
+    else:
+        from rich.table import Table
+
+        title = f"{args.split} split" + (f", first {args.subset}" if args.subset else "")
+        table = Table(title=title if not args.midi_dir else str(args.midi_dir))
+        for col in ("#", "song", "duration (s)", "notes", "key range", "max keys"):
+            table.add_column(col, justify="right" if col not in ("song", "key range") else "left")
+        for i, row in enumerate(rows):
+            table.add_row(
+                str(i), row["id"], f"{row['duration_s']:.1f}", str(row["notes"]),
+                "–".join(row["key_range"]), str(row["max_simultaneous"]),
+            )
+        _console().print(table)
+    _report_errors(errors)
+    return 1 if errors else 0
+
+
+def _report_errors(errors: dict[str, str]) -> None:
+    console = _console(stderr=True)
+    for message in errors.values():
+        console.print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)
+
+
+# -- eval -------------------------------------------------------------------------------------
+
+
+def run_eval(
+    actor: str,
+    split: str = "id",
+    subset: int | None = None,
+    song_ids: list[str] | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+    floors: bool = True,
+    midi_dir: Path | None = None,
+    config=None,
+    progress: bool = True,
+) -> dict:
+    """Returns the JSON-ready report of `actor` (and the none/random floors) on the songs."""
+    from rp1m_bench.evaluation import FLOORS, evaluate, make_actor, mean_metrics
+    from rp1m_bench.music.splits import split_songs
+
+    make_actor(actor)  # an unknown actor fails here, before any worker starts
+    ids = song_ids or split_songs(split, subset)
+
+    def one(spec: str) -> dict:
+        results = evaluate(spec, ids, seed, config, workers, midi_dir, progress)
+        return {
+            "mean": mean_metrics(results),
+            "songs": [r.to_json() for r in results],
+            "errors": {r.song: r.error for r in results if r.error},
+        }
+
+    report = {"actor": actor, "split": None if song_ids else split, "subset": subset, "seed": seed}
+    report.update(one(actor))
+    if floors:
+        report["floors"] = {f: one(f) for f in FLOORS if f != actor}
+    return report
+
+
+def _cmd_eval(args) -> int:
+    from rp1m_bench.env import EnvConfig, parse_fingers
+
+    config = EnvConfig(disabled_fingers=parse_fingers(args.disable_fingers or ""))
+    report = run_eval(
+        args.actor, args.split, args.subset, args.songs, args.seed, args.workers,
+        not args.no_floors, args.midi_dir, config, progress=not args.json,
+    )
+    if args.out:
+        Path(args.out).write_text(json.dumps(report, indent=2))
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print_report(report)
+    _report_errors(report["errors"])
+    return 1 if report["errors"] else 0
+
+
+def print_report(report: dict) -> None:
+    """Prints per-song F1 with the floors beside it, then the means."""
+    from rich.table import Table
+
+    actors = [report["actor"]] + list(report.get("floors", {}))
+    runs = {report["actor"]: report, **report.get("floors", {})}
+    where = report["split"] or "songs"
+    table = Table(title=f"key-press F1 on {where} (seed {report['seed']})")
+    table.add_column("song")
+    for actor in actors:
+        table.add_column(f"{actor} F1", justify="right")
+    table.add_column("onset F1", justify="right")
+    table.add_column("sustain F1", justify="right")
+    by_song = {a: {s["song"]: s for s in runs[a]["songs"]} for a in actors}
+    for song in [s["song"] for s in report["songs"]]:
+        main = by_song[report["actor"]][song]
+        cells = [_fmt(by_song[a][song].get("f1")) for a in actors]
+        flag = " [yellow](flagged)[/yellow]" if main["flagged"] and "error" not in main else ""
+        table.add_row(song + flag, *cells, _fmt(main.get("onset_f1")), _fmt(main.get("sustain_f1")))
+    mean = report["mean"]
+    table.add_section()
+    table.add_row(
+        "[bold]mean[/bold]", *[_fmt(runs[a]["mean"].get("f1")) for a in actors],
+        _fmt(mean.get("onset_f1")), _fmt(mean.get("sustain_f1")),
+    )
+    _console().print(table)
+
+
+def _fmt(value) -> str:
+    return "–" if value is None else f"{value:.3f}"
+
+
+# -- demo -------------------------------------------------------------------------------------
+
+
+def run_demo(n_songs: int = 3, workers: int | None = None) -> dict:
+    """The README's main job at this stage: list the splits, score the random actor with floors."""
+    from rp1m_bench.music.splits import split_songs, subsets
+
+    console = _console()
+    console.rule("[bold]rp1m-bench demo")
+    for split in ("train", "id", "ood"):
+        ids = split_songs(split)
+        console.print(f"[bold]{split}[/bold]: {len(ids)} songs, e.g. {', '.join(ids[:3])}")
+    console.print(f"nested training subsets: {subsets()}")
+    rows, _ = list_songs(song_ids=split_songs("id")[:n_songs])
+    for row in rows:
+        console.print(f"  {row['id']}: {row['duration_s']} s, {row['notes']} notes, keys {'–'.join(row['key_range'])}")
+    report = run_eval("random", song_ids=split_songs("id")[:n_songs], workers=workers)
+    report["split"] = f"first {n_songs} in-distribution songs"
+    print_report(report)
+    return report
+
+
+def _cmd_demo(args) -> int:
+    report = run_demo(args.songs, args.workers)
+    _report_errors(report["errors"])
+    return 1 if report["errors"] else 0
+
+
+# -- parser -----------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rp1m-bench", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def song_args(p) -> None:
+        p.add_argument("--split", choices=("train", "id", "ood"), default=None)
+        p.add_argument("--subset", type=int, default=None, help="first N songs of the train pool")
+        p.add_argument("--songs", nargs="+", default=None, metavar="ID", help="song ids instead of a split")
+        p.add_argument("--midi-dir", type=Path, default=None, help="a folder of your MIDI/MusicXML files")
+        p.add_argument("--json", action="store_true", help="print JSON")
+
+    p = sub.add_parser("songs", help="list a split's songs with duration, notes and key range")
+    song_args(p)
+    p.set_defaults(func=_cmd_songs, default_split="train")
+
+    p = sub.add_parser("eval", help="score an actor with the shared evaluator")
+    p.add_argument("--actor", required=True, help="none, random, ... (see docs)")
+    song_args(p)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--no-floors", action="store_true", help="skip the none/random floor actors")
+    p.add_argument("--disable-fingers", default=None, help="e.g. rh_little,lh_little")
+    p.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    p.set_defaults(func=_cmd_eval, default_split="id")
+
+    p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
+    p.add_argument("--songs", type=int, default=3)
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.filterwarnings("ignore", category=DeprecationWarning)
+    warnings.filterwarnings("ignore", message=".*ffmpeg.*")
+    args = build_parser().parse_args(argv)
+    if getattr(args, "split", "x") is None:
+        args.split = args.default_split
+    try:
+        return args.func(args)
+    except (Rp1mError, ValueError) as exc:
+        _console(stderr=True).print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

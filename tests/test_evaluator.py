@@ -1,0 +1,77 @@
+"""The shared evaluator: floors, determinism, and actors that misbehave."""
+
+import numpy as np
+import pytest
+
+from rp1m_bench.evaluation import evaluate, evaluate_song, make_actor, register_actor
+from rp1m_bench.errors import ActorError
+
+TWINKLE = "robopianist:TwinkleTwinkleRousseau#0"
+SCALE = "robopianist:CMajorScaleTwoHands#0"
+
+
+def test_none_actor_scores_the_share_of_silent_steps():
+    from rp1m_bench.music import load_song
+
+    result = evaluate_song("none", TWINKLE)
+    song = load_song(TWINKLE)
+    silent = float(np.mean(~song.notes.any(axis=1)))
+    assert result.error is None and result.steps == 197
+    assert result.metrics["f1"] == pytest.approx(silent)
+    assert result.metrics["precision"] == 1.0 and result.metrics["onset_f1"] == 0.0
+
+
+def test_same_seed_same_scores_and_processes_agree():
+    one = evaluate("random", [TWINKLE, SCALE], seed=3, workers=1, progress=False)
+    two = evaluate("random", [TWINKLE, SCALE], seed=3, workers=2, progress=False)
+    assert [r.to_json() for r in one] == [r.to_json() for r in two]
+    other = evaluate("random", [TWINKLE], seed=4, workers=1, progress=False)
+    assert other[0].metrics != one[0].metrics
+
+
+class _NaNActor:
+    name = "nan"
+
+    def reset(self, env, seed):
+        self._spec = env.action_spec()
+        self._t = 0
+
+    def act(self, observation):
+        self._t += 1
+        if self._t % 2:
+            action = np.full(39, np.nan)
+            action[:5] = np.inf
+            return action
+        return np.full(39, 1e6)
+
+
+class _CrashActor:
+    name = "crash"
+
+    def reset(self, env, seed):
+        pass
+
+    def act(self, observation):
+        raise RuntimeError("policy exploded")
+
+
+def test_nan_and_out_of_range_actions_are_repaired_and_flagged():
+    result = evaluate_song(_NaNActor(), TWINKLE)
+    assert result.error is None and result.flagged
+    assert result.nonfinite_actions == 99  # odd steps returned NaN/inf
+    assert result.clipped_actions == 197
+    assert 0.0 <= result.metrics["f1"] <= 1.0
+
+
+def test_a_crashing_actor_fails_its_song_and_the_run_goes_on():
+    register_actor("crash", lambda arg: _CrashActor())
+    results = evaluate("crash", [TWINKLE, "music21:bach/nope#0"], workers=1, progress=False)
+    assert "policy exploded" in results[0].error and results[0].flagged
+    assert "no score or MIDI file" in results[1].error
+    good = evaluate("none", [TWINKLE, "music21:bach/nope#0"], workers=1, progress=False)
+    assert good[0].error is None and good[1].error
+
+
+def test_unknown_actor():
+    with pytest.raises(ActorError, match="unknown actor 'greedy'.*known kinds"):
+        make_actor("greedy")
