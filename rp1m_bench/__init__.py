@@ -1,6 +1,13 @@
 """rp1m-bench: the RP1M bimanual robot piano dataset and imitation-learning benchmark."""
 
+import warnings
+
 __version__ = "0.1.0"
+
+# Headless machines: robopianist's imports probe a display (glfw) and ffmpeg (pydub) that the
+# simulation never uses; their warnings would only bury real messages.
+warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
+warnings.filterwarnings("ignore", message="Couldn't find ffmpeg or avconv")
 
 
 def _register_gymnasium() -> None:

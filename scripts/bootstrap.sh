@@ -28,9 +28,12 @@ stamp=.venv/.rp1m-installed
 want="$(sha1sum pyproject.toml | cut -d' ' -f1)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "bootstrap: installing rp1m-bench into .venv (first time: about a minute)"
-  .venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v "^WARNING: Location" || true
-  .venv/bin/python -m pip install -q -e ".[test]" 2>&1 | grep -v "^WARNING: Location" || true
-  .venv/bin/python -c "import rp1m_bench.env, rp1m_bench.evaluation" \
-    || { echo "bootstrap: install failed" >&2; exit 1; }
+  log=.venv/install.log
+  if ! { .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test]"; } >"$log" 2>&1 \
+    || ! .venv/bin/python -c "import rp1m_bench.env, rp1m_bench.evaluation" >>"$log" 2>&1; then
+    tail -30 "$log" >&2
+    echo "bootstrap: install failed; full log in $log" >&2
+    exit 1
+  fi
   echo "$want" > "$stamp"
 fi

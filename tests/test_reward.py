@@ -60,3 +60,17 @@ def test_env_fingering_matches_the_reward_and_skips_disabled_fingers():
         expected, _ = ot_fingering(points, d.site_xpos[sc.fingertip_site[fingers]], fingers)
         assert env.reward_terms["fingering"] == pytest.approx(expected)
     assert (env.model.geom_contype[env.scene.finger_geoms[4]] == 0).all()
+
+
+def test_fast_tolerance_equals_dm_control():
+    from dm_control.utils import rewards as dm_rewards
+
+    from rp1m_bench.env.reward import tolerance
+
+    x = np.concatenate([np.linspace(-0.5, 1.5, 401), [0.0, 0.01, 0.05, 0.11]])
+    for bounds, margin in [((0, 0.01), 0.1), ((0, 0.05), 0.5)]:
+        np.testing.assert_allclose(
+            tolerance(x, bounds=bounds, margin=margin),
+            dm_rewards.tolerance(x, bounds=bounds, margin=margin, sigmoid="gaussian"),
+            rtol=1e-12, atol=1e-15,
+        )

@@ -108,7 +108,9 @@ class PianoEnv(dm_env.Environment):
             self.model.geom_contype[geoms] = 0
             self.model.geom_conaffinity[geoms] = 0
         self._key_max = self.scene.key_range[:, 1]
-        self._forearm_pairs = self.scene.forearm_geoms
+        self._forearm_mask = np.zeros((2, self.model.ngeom), dtype=bool)
+        for side, geoms in enumerate(self.scene.forearm_geoms):
+            self._forearm_mask[side, geoms] = True
         self.song: Song | None = None
         if song is not None:
             self.set_song(song)
@@ -277,8 +279,6 @@ class PianoEnv(dm_env.Environment):
         if ncon == 0:
             return False
         contact = self.data.contact
-        pairs = contact.geom[:ncon][contact.dist[:ncon] <= 1e-8]
-        right, left = self._forearm_pairs
-        a = np.isin(pairs, right)
-        b = np.isin(pairs, left)
-        return bool(((a[:, 0] & b[:, 1]) | (a[:, 1] & b[:, 0])).any())
+        pairs = contact.geom[contact.dist <= 1e-8]  # robopianist's collision margin
+        right, left = self._forearm_mask[0][pairs], self._forearm_mask[1][pairs]
+        return bool(((right[:, 0] & left[:, 1]) | (right[:, 1] & left[:, 0])).any())

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from dm_control.utils.rewards import tolerance
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial.distance import cdist
 
@@ -11,6 +12,20 @@ FINGER_CLOSE_ENOUGH_TO_KEY = 0.01  # m
 KEY_CLOSE_ENOUGH_TO_PRESSED = 0.05  # normalised key travel
 ENERGY_PENALTY_COEF = 5e-3
 FOREARM_REWARD = 0.5
+_GAUSSIAN_SCALE = math.sqrt(-2.0 * math.log(0.1))  # the value 0.1 at one margin
+
+
+def tolerance(x, bounds: tuple[float, float], margin: float, sigmoid: str = "gaussian"):
+    """Returns dm_control's `rewards.tolerance` (gaussian, value 0.1 at the margin), faster.
+
+    The env calls it thrice a step; dm_control's general version costs more than the rest of
+    the reward. tests/test_reward.py pins the two equal.
+    """
+    assert sigmoid == "gaussian"
+    lower, upper = bounds
+    x = np.asarray(x, dtype=np.float64)
+    d = (np.maximum(lower - x, 0.0) + np.maximum(x - upper, 0.0)) / margin
+    return np.exp(-0.5 * (d * _GAUSSIAN_SCALE) ** 2)
 
 
 def ot_fingering(
