@@ -125,3 +125,13 @@ def test_cache_survives_a_torn_file(tmp_path):
         f.write_bytes(b"torn")
     again = load_song("midi:a#0", midi_dir=tmp_path)
     np.testing.assert_array_equal(first.notes, again.notes)
+
+
+def test_musicxml_in_a_user_folder(tmp_path):
+    from music21 import note, stream
+
+    score = stream.Stream([note.Note(p, quarterLength=1.0) for p in ("C4", "E4", "G4", "C5")])
+    score.write("musicxml", fp=str(tmp_path / "arpeggio.musicxml"))
+    assert folder_pieces(tmp_path) == ["midi:arpeggio"]
+    (song,) = load_piece("midi:arpeggio", midi_dir=tmp_path)
+    assert song.n_notes == 4 and song.summary()["key_range"] == ["C4", "C5"]
