@@ -1,0 +1,99 @@
+"""Fingertip inverse kinematics in actuator space, on a scratch copy of the scene's kinematics."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from rp1m_bench.env.scene import Scene
+
+N_HAND_ACTUATORS = 19
+TX, TY = 17, 18  # forearm slider actuators within a hand's 19
+
+
+class HandKinematics:
+    """Maps a hand's 19 actuator targets to fingertip positions, and solves the inverse.
+
+    A tendon actuator (the coupled J1+J2 of a finger) is spread equally over its two joints.
+    """
+
+    def __init__(self, scene: Scene, hand: int) -> None:
+        m = scene.model
+        self.model = m
+        self.data = mujoco.MjData(m)
+        acts = scene.hand_actuators[hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS]
+        self.sites = scene.fingertip_site[hand * 5 : hand * 5 + 5]
+        self.low = scene.action_low[hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS]
+        self.high = scene.action_high[hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS]
+        # qpos address and dof of each joint an actuator drives, with its share
+        self._qadr, self._dof, self._share, self._act = [], [], [], []
+        for i, a in enumerate(acts):
+            if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+                joints, share = [m.actuator_trnid[a, 0]], 1.0
+            else:
+                t = m.actuator_trnid[a, 0]
+                adr = m.tendon_adr[t]
+                joints = [m.wrap_objid[adr + k] for k in range(m.tendon_num[t])]
+                share = 1.0 / len(joints)
+            for j in joints:
+                self._qadr.append(m.jnt_qposadr[j])
+                self._dof.append(m.jnt_dofadr[j])
+                self._share.append(share)
+                self._act.append(i)
+        self._qadr = np.array(self._qadr)
+        self._dof = np.array(self._dof)
+        self._share = np.array(self._share)
+        self._act = np.array(self._act)
+        self._jac = np.zeros((3, m.nv))
+        self.base_qpos = self.data.qpos.copy()
+
+    def set_base(self, qpos: np.ndarray) -> None:
+        """Uses `qpos` for every joint the hand's actuators do not drive."""
+        self.base_qpos = qpos.copy()
+
+    def fingertips(self, u: np.ndarray) -> np.ndarray:
+        """Returns (5, 3) fingertip positions for actuator targets u (19,)."""
+        d = self.data
+        d.qpos[:] = self.base_qpos
+        d.qpos[self._qadr] = u[self._act] * self._share
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self.sites].copy()
+
+    def jacobian(self) -> np.ndarray:
+        """Returns (15, 19) d fingertips / d actuator targets at the last `fingertips` call."""
+        m, d = self.model, self.data
+        mujoco.mj_comPos(m, d)
+        out = np.zeros((15, N_HAND_ACTUATORS))
+        for f, site in enumerate(self.sites):
+            mujoco.mj_jacSite(m, d, self._jac, None, site)
+            cols = self._jac[:, self._dof] * self._share
+            np.add.at(out[3 * f : 3 * f + 3].T, self._act, cols.T)
+        return out
+
+    def solve(
+        self,
+        targets: np.ndarray,
+        weights: np.ndarray,
+        u0: np.ndarray,
+        fixed: dict[int, float] | None = None,
+        iterations: int = 8,
+        damping: float = 1e-4,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Returns (actuator targets, fingertip error (5, 3)) putting fingertips on `targets`.
+
+        Damped least squares from u0; weights are per finger (5,) or per coordinate (5, 3);
+        `fixed` actuators keep the given values.
+        """
+        u = np.clip(u0.copy(), self.low, self.high)
+        fixed = fixed or {}
+        free = np.array([i for i in range(N_HAND_ACTUATORS) if i not in fixed])
+        for i, value in fixed.items():
+            u[i] = np.clip(value, self.low[i], self.high[i])
+        w = np.broadcast_to(np.asarray(weights, dtype=float).reshape(5, -1), (5, 3)).ravel()
+        for _ in range(iterations):
+            err = (targets - self.fingertips(u)).ravel()
+            jac = self.jacobian()[:, free] * w[:, None]
+            lhs = jac.T @ jac + damping * np.eye(len(free))
+            step = np.linalg.solve(lhs, jac.T @ (err * w))
+            u[free] = np.clip(u[free] + step, self.low[free], self.high[free])
+        return u, targets - self.fingertips(u)
