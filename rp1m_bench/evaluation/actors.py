@@ -1,7 +1,8 @@
 """The one actor interface that collection and evaluation use, and the floor actors.
 
-An actor spec is a string, so that it can be sent to worker processes: `none`, `random`, and,
-as later stages register them, `expert`, `specialist:PATH`, `policy:DIR`.
+An actor spec is a string, so that it can be sent to worker processes: `none`, `random`,
+`expert[:noise=F]` (the training-free expert), and, as later stages register them,
+`specialist:PATH`, `policy:DIR`.
 """
 
 from __future__ import annotations
@@ -51,10 +52,24 @@ class RandomActor:
         return self._rng.uniform(self._low, self._high)
 
 
+def _expert(arg: str) -> Actor:
+    """`expert` or `expert:noise=0.02`: the training-free planned expert."""
+    from rp1m_bench.experts import PlannedExpert
+
+    options = dict(item.split("=", 1) for item in arg.split(",") if item)
+    unknown = set(options) - {"noise", "horizon"}
+    if unknown:
+        raise ActorError(f"expert options are noise=, horizon=; got {sorted(unknown)}")
+    return PlannedExpert(
+        horizon=int(options.get("horizon", 3)), noise=float(options.get("noise", 0.0))
+    )
+
+
 ActorFactory = Callable[[str], Actor]
 _REGISTRY: dict[str, ActorFactory] = {
     "none": lambda arg: NoneActor(),
     "random": lambda arg: RandomActor(),
+    "expert": _expert,
 }
 FLOORS = ("none", "random")
 

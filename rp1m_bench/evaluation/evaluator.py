@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import time
 import traceback
 import zlib
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -52,6 +53,17 @@ class Rollout:
 
 
 def rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool = False) -> Rollout:
+    """Returns the episode of `actor` on the env's song (see `_rollout`), on one BLAS thread.
+
+    Everything per step is small linear algebra, which extra BLAS threads only slow down.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return _rollout(env, actor, seed, keep_observations)
+
+
+def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool) -> Rollout:
     """Returns the episode of `actor` on the env's song; bad actions are repaired and counted.
 
     NaN entries take the previous action's value, and everything is clipped to the bounds, so an
@@ -104,6 +116,7 @@ class SongResult:
     steps: int = 0
     nonfinite_actions: int = 0
     clipped_actions: int = 0
+    cpu_seconds: float = 0.0  # actor + simulation, in the worker process
     error: str | None = None
 
     @property
@@ -117,6 +130,7 @@ class SongResult:
             flagged=self.flagged,
             nonfinite_actions=self.nonfinite_actions,
             clipped_actions=self.clipped_actions,
+            cpu_seconds=round(self.cpu_seconds, 3),
         )
         if self.error:
             out["error"] = self.error
@@ -142,10 +156,12 @@ def evaluate_song(
             env = _WORKER_ENVS[config] = PianoEnv(config=config)
         env.set_song(load_song(song_id, midi_dir=midi_dir))
         actor = make_actor(actor_spec) if isinstance(actor_spec, str) else actor_spec
+        start = time.process_time()
         episode = rollout(env, actor, episode_seed)
+        cpu = time.process_time() - start
         return SongResult(
             song_id, episode_seed, episode.metrics(), env.song.n_steps,
-            episode.nonfinite_actions, episode.clipped_actions,
+            episode.nonfinite_actions, episode.clipped_actions, cpu,
         )
     except Rp1mError as exc:
         return SongResult(song_id, episode_seed, error=str(exc))
@@ -178,6 +194,9 @@ def evaluate(
                 results[song_id] = evaluate_song(actor_spec, song_id, seed, config, midi_dir)
                 advance()
         else:
+            # one BLAS thread per worker: the workers already fill the cores
+            for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+                os.environ.setdefault(var, "1")
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=context) as pool:
                 futures = {

@@ -72,28 +72,38 @@ class HandKinematics:
 
     def solve(
         self,
-        targets: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
         weights: np.ndarray,
         u0: np.ndarray,
         fixed: dict[int, float] | None = None,
         iterations: int = 8,
         damping: float = 1e-4,
+        prior: dict[int, tuple[float, float]] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Returns (actuator targets, fingertip error (5, 3)) putting fingertips on `targets`.
+        """Returns (actuator targets, fingertip error (5, 3)) putting each fingertip in its box.
 
-        Damped least squares from u0; weights are per finger (5,) or per coordinate (5, 3);
-        `fixed` actuators keep the given values.
+        Fingertip f should lie within [lower[f], upper[f]] (per coordinate; equal bounds for an
+        exact point). Damped least squares from u0, weighted per coordinate (5, 3); `fixed`
+        actuators keep the given values; `prior` {actuator: (value, weight)} pulls softly.
         """
         u = np.clip(u0.copy(), self.low, self.high)
         fixed = fixed or {}
         free = np.array([i for i in range(N_HAND_ACTUATORS) if i not in fixed])
         for i, value in fixed.items():
             u[i] = np.clip(value, self.low[i], self.high[i])
-        w = np.broadcast_to(np.asarray(weights, dtype=float).reshape(5, -1), (5, 3)).ravel()
+        w = np.asarray(weights, dtype=float).ravel()
+        pull = np.zeros(len(free))
+        anchor = np.zeros(len(free))
+        for i, (value, weight) in (prior or {}).items():
+            j = int(np.searchsorted(free, i))
+            pull[j], anchor[j] = weight, value
         for _ in range(iterations):
-            err = (targets - self.fingertips(u)).ravel()
+            tips = self.fingertips(u)
+            err = (np.clip(tips, lower, upper) - tips).ravel()
             jac = self.jacobian()[:, free] * w[:, None]
-            lhs = jac.T @ jac + damping * np.eye(len(free))
-            step = np.linalg.solve(lhs, jac.T @ (err * w))
+            lhs = jac.T @ jac + np.diag(damping + pull)
+            step = np.linalg.solve(lhs, jac.T @ (err * w) + pull * (anchor - u[free]))
             u[free] = np.clip(u[free] + step, self.low[free], self.high[free])
-        return u, targets - self.fingertips(u)
+        tips = self.fingertips(u)
+        return u, np.clip(tips, lower, upper) - tips

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 RIGHT, LEFT = 0, 1
-MAX_KEYS_PER_HAND = 5
 MAX_SPAN = 0.16  # m between the outermost keys one hand takes
 
 
@@ -35,15 +34,18 @@ class Plan:
     next_key: np.ndarray  # (T, 10) the key each finger plays now or next, -1 if never again
 
 
-def _choose(keys_y: np.ndarray, offsets: np.ndarray, held: dict[int, int], prev_y: float, keys: list[int]):
+def _choose(
+    keys_y: np.ndarray, offsets: np.ndarray, held: dict[int, int], prev_y: float, keys: list[int],
+    allowed: tuple[int, ...],
+):
     """Returns (cost, hand y, fingers) for one hand taking `keys` (sorted by y)."""
     n = len(keys)
     if n == 0:
         return 0.0, prev_y, []
-    order = np.argsort(offsets)  # fingers sorted by lateral position
+    order = [int(f) for f in np.argsort(offsets) if f in allowed]  # fingers in lateral order
     best = (np.inf, prev_y, [])
-    for combo in itertools.combinations(range(5), n):
-        fingers = [int(order[c]) for c in combo]
+    for combo in itertools.combinations(range(len(order)), n):
+        fingers = [order[c] for c in combo]
         if any(held.get(k, f) != f for k, f in zip(keys, fingers)):
             continue
         target = keys_y - offsets[fingers]
@@ -54,8 +56,17 @@ def _choose(keys_y: np.ndarray, offsets: np.ndarray, held: dict[int, int], prev_
     return best
 
 
-def make_plan(notes: np.ndarray, geometry: Geometry, start_y: tuple[float, float]) -> Plan:
-    """Returns the plan for a song's (T, 88) goals."""
+def make_plan(
+    notes: np.ndarray,
+    geometry: Geometry,
+    start_y: tuple[float, float],
+    disabled_fingers: tuple[int, ...] = (),
+) -> Plan:
+    """Returns the plan for a song's (T, 88) goals, using only the fingers not disabled."""
+    allowed = [
+        tuple(f for f in range(5) if f + 5 * hand not in disabled_fingers) for hand in (RIGHT, LEFT)
+    ]
+    per_hand = [len(a) for a in allowed]
     steps = len(notes)
     finger_of_key = np.full((steps, 88), -1, dtype=np.int64)
     hand_y = np.full((steps, 2), np.nan)
@@ -77,7 +88,7 @@ def make_plan(notes: np.ndarray, geometry: Geometry, start_y: tuple[float, float
         best = None
         for split in range(len(keys) + 1):  # keys[:split] to the left hand
             left, right = list(keys[:split]), list(keys[split:])
-            if len(left) > MAX_KEYS_PER_HAND or len(right) > MAX_KEYS_PER_HAND:
+            if len(left) > per_hand[LEFT] or len(right) > per_hand[RIGHT]:
                 continue
             if any(held.get(k, 5) < 5 for k in left) or any(held.get(k, 0) >= 5 for k in right):
                 continue
@@ -85,9 +96,10 @@ def make_plan(notes: np.ndarray, geometry: Geometry, start_y: tuple[float, float
                 10.0 * max(0.0, ys_[-1] - ys_[0] - MAX_SPAN)
                 for ys_ in (ys[:split], ys[split:]) if len(ys_)
             )
-            r = _choose(ys[split:], geometry.finger_offset[RIGHT], held, current[RIGHT], right)
+            held_right = {k: f for k, f in held.items() if f < 5}
+            r = _choose(ys[split:], geometry.finger_offset[RIGHT], held_right, current[RIGHT], right, allowed[RIGHT])
             held_left = {k: f - 5 for k, f in held.items() if f >= 5}
-            lft = _choose(ys[:split], geometry.finger_offset[LEFT], held_left, current[LEFT], left)
+            lft = _choose(ys[:split], geometry.finger_offset[LEFT], held_left, current[LEFT], left, allowed[LEFT])
             if not (np.isfinite(r[0]) and np.isfinite(lft[0])):
                 continue
             cost = r[0] + lft[0] + penalty + 0.5 * ((r[1] - current[RIGHT]) ** 2 + (lft[1] - current[LEFT]) ** 2)

@@ -19,13 +19,16 @@ from rp1m_bench.experts.tracker import ServoTracker
 # player, the black keys end at x = 0.015 and their tops are at z = 0.035). The fingertip site
 # sits about 1 cm above the finger pad.
 PRESS_DEPTH = 0.012  # target below the key's press point: the key bottoms out past threshold
-HOVER_Z = 0.062  # idle fingertip sites: the pads clear the black keys by ~1.5 cm
-WHITE_X = 0.04  # press white keys in front of the black keys, so as not to catch them
-BLACK_X = 0.0  # press black keys near their front end
+HOVER_Z = 0.062  # idle fingertip sites at least this high: the pads clear the black keys
+WHITE_X_RANGE = (0.038, 0.07)  # press white keys in front of the black keys (which end at 0.015)
+BLACK_X_RANGE = (-0.04, 0.008)  # anywhere along a black key, short of its front edge
+Y_SLACK = 0.002  # m a pressing fingertip may sit off its key's centre line
+MAX_MISS = 0.007  # m: a pressing finger further off its key than this is not used
 NEAR_NEXT_KEY = 0.03  # m: an idle finger hovers over its next key when the hand is this close
+TX_PRIOR = 1.0  # how firmly the IK keeps the forearm where the plan put the hand
 BLACK = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(88)])
-PRESS_AXES = np.array([1.0, 1.0, 1.0])
-HOVER_AXES = np.array([0.3, 0.7, 1.0])  # an idle finger's place along the keys matters least
+PRESS_WEIGHTS = np.array([3.0, 3.0, 3.0])
+HOVER_WEIGHTS = np.array([0.3, 0.5, 2.0])  # staying up matters most for an idle finger
 
 
 class PlannedExpert:
@@ -33,13 +36,15 @@ class PlannedExpert:
 
     name = "expert"
 
-    def __init__(self, horizon: int = 3, ik_iterations: int = 6) -> None:
+    def __init__(self, horizon: int = 3, ik_iterations: int = 6, noise: float = 0.0) -> None:
         self.horizon = horizon
         self.ik_iterations = ik_iterations
+        self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
         self._trackers: dict[int, ServoTracker] = {}
 
     def reset(self, env, seed: int) -> None:
         self.env = env
+        self._rng = np.random.default_rng(seed)
         scene, data = env.scene, env.data
         self._kin = [HandKinematics(scene, h) for h in (0, 1)]
         for kin in self._kin:
@@ -53,7 +58,10 @@ class PlannedExpert:
         self._tx_sign = self._lateral_sign()
         self._points = points
         song = env.song
-        self.plan = make_plan(song.notes, Geometry(points[:, 1], offsets), tuple(self._rest_hand_y))
+        self.plan = make_plan(
+            song.notes, Geometry(points[:, 1], offsets), tuple(self._rest_hand_y),
+            disabled_fingers=env.config.disabled_fingers,
+        )
         self._targets = self._solve_targets(song)
         if id(scene) not in self._trackers:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
@@ -66,6 +74,9 @@ class PlannedExpert:
         end = len(self._targets) - 1
         window = self._targets[[min(t + k, end) for k in range(self.horizon)]]
         u = self.tracker.control(env.data, window)
+        if self.noise > 0:
+            span = self.tracker.high - self.tracker.low
+            u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)
         return np.append(u, float(env.song.sustain[min(t, end)]))
 
     # -- internals ---------------------------------------------------------------------------
@@ -79,44 +90,69 @@ class PlannedExpert:
             signs.append(np.sign(kin.fingertips(u)[2, 1] - y0))
         return np.array(signs)
 
-    def _finger_targets(self, t: int) -> tuple[np.ndarray, np.ndarray]:
-        """Returns (10, 3) fingertip targets and their (10, 3) weights for the end of step t."""
+    def _finger_boxes(self, t: int, skip: set[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, set[int]]:
+        """Returns (lower, upper, weights), each (10, 3), and the pressing fingers at step t.
+
+        A pressing fingertip goes to its key's line, below the surface, in front of the black
+        keys for a white key; an idle one hovers clear of the black keys, over its next key when
+        that is near. Fingers in `skip` are treated as idle.
+        """
         plan, pts = self.plan, self._points
-        targets = np.zeros((10, 3))
-        weights = np.ones(10)
-        playing = {int(f): int(k) for k, f in enumerate(plan.finger_of_key[t]) if f >= 0}
-        hover_z = HOVER_Z
-        axes = np.tile(HOVER_AXES, (10, 1))
+        lower, upper = np.empty((10, 3)), np.empty((10, 3))
+        weights = np.empty((10, 3))
+        playing = {int(f): int(k) for k, f in enumerate(plan.finger_of_key[t]) if f >= 0 and f not in skip}
         for f in range(10):
             hand, idx = divmod(f, 5)
-            nominal_y = plan.hand_y[t, hand] + self._offsets[hand, idx]
             if f in playing:
                 k = playing[f]
-                targets[f] = (BLACK_X if BLACK[k] else WHITE_X, pts[k, 1], pts[k, 2] - PRESS_DEPTH)
-                weights[f] = 3.0
-                axes[f] = PRESS_AXES
+                x = BLACK_X_RANGE if BLACK[k] else WHITE_X_RANGE
+                z = pts[k, 2] - PRESS_DEPTH
+                lower[f] = (x[0], pts[k, 1] - Y_SLACK, z)
+                upper[f] = (x[1], pts[k, 1] + Y_SLACK, z)
+                weights[f] = PRESS_WEIGHTS
                 continue
+            y = plan.hand_y[t, hand] + self._offsets[hand, idx]
+            x = WHITE_X_RANGE
             nxt = plan.next_key[t, f]
-            if nxt >= 0 and abs(pts[nxt, 1] - nominal_y) < NEAR_NEXT_KEY:
-                targets[f] = (BLACK_X if BLACK[nxt] else WHITE_X, pts[nxt, 1], hover_z)
-            else:
-                targets[f] = (WHITE_X, nominal_y, hover_z)
-            weights[f] = 0.7
-        return targets, weights[:, None] * axes
+            if nxt >= 0 and abs(pts[nxt, 1] - y) < NEAR_NEXT_KEY:
+                y, x = pts[nxt, 1], (BLACK_X_RANGE if BLACK[nxt] else WHITE_X_RANGE)
+            lower[f] = (x[0], y - 2 * Y_SLACK, HOVER_Z)
+            upper[f] = (x[1], y + 2 * Y_SLACK, HOVER_Z + 0.05)
+            weights[f] = HOVER_WEIGHTS
+        return lower, upper, weights, set(playing)
 
     def _solve_targets(self, song) -> np.ndarray:
-        """Returns (T, 38) actuator targets: the IK solution of every step's fingertip targets."""
+        """Returns (T, 38) actuator targets: the IK solution of every step's fingertip boxes.
+
+        A pressing finger the IK cannot bring within MAX_MISS of its key would strike a neighbour
+        (a wrong key and a missed one); it hovers instead, and the note is left out.
+        """
         steps = song.n_steps
         out = np.zeros((steps, 2 * N_HAND_ACTUATORS))
         u = [np.zeros(N_HAND_ACTUATORS), np.zeros(N_HAND_ACTUATORS)]
+        self.skipped = 0
         for t in range(steps):
-            targets, weights = self._finger_targets(t)
-            for hand, kin in enumerate(self._kin):
-                tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
-                sl = slice(5 * hand, 5 * hand + 5)
-                iters = self.ik_iterations * (3 if t == 0 else 1)
-                u[hand], _ = kin.solve(
-                    targets[sl], weights[sl], u[hand], fixed={TX: tx}, iterations=iters
-                )
-                out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = u[hand]
+            skip: set[int] = set()
+            for attempt in range(2):
+                lower, upper, weights, playing = self._finger_boxes(t, skip)
+                solved = []
+                for hand, kin in enumerate(self._kin):
+                    tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
+                    sl = slice(5 * hand, 5 * hand + 5)
+                    iters = self.ik_iterations * (3 if t == 0 else 1)
+                    solved.append(
+                        kin.solve(
+                            lower[sl], upper[sl], weights[sl], u[hand], iterations=iters,
+                            prior={TX: (tx, TX_PRIOR)},
+                        )
+                    )
+                errors = np.concatenate([e for _, e in solved])
+                far = {f for f in playing if np.abs(errors[f, 1]) > MAX_MISS}
+                if not far or attempt == 1:
+                    break
+                skip |= far
+            self.skipped += len(skip)
+            for hand, (uh, _) in enumerate(solved):
+                u[hand] = uh
+                out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = uh
         return out

@@ -1,0 +1,58 @@
+"""The training-free expert: it plays, it is reproducible, it respects the embodiment."""
+
+import numpy as np
+import pytest
+
+from rp1m_bench.env import EnvConfig, PianoEnv
+from rp1m_bench.evaluation import evaluate_song, make_actor, rollout
+from rp1m_bench.experts.kinematics import HandKinematics
+from rp1m_bench.experts.plan import Geometry, make_plan
+
+TWINKLE = "robopianist:TwinkleTwinkleRousseau#0"
+
+
+def test_expert_plays_twinkle_far_above_the_floors():
+    expert = evaluate_song("expert", TWINKLE)
+    none = evaluate_song("none", TWINKLE)
+    assert expert.error is None
+    assert expert.metrics["f1"] > 0.6 > none.metrics["f1"] + 0.5
+    assert expert.metrics["sustain_f1"] == 1.0
+
+
+def test_expert_is_reproducible_and_noise_makes_distinct_rollouts():
+    env = PianoEnv(TWINKLE, EnvConfig(initial_offset=0.02))
+    a = rollout(env, make_actor("expert:noise=0.01"), seed=1)
+    b = rollout(env, make_actor("expert:noise=0.01"), seed=1)
+    c = rollout(env, make_actor("expert:noise=0.01"), seed=2)
+    np.testing.assert_array_equal(a.actions, b.actions)
+    assert not np.array_equal(a.actions, c.actions)
+
+
+def test_plan_respects_disabled_fingers_and_keyboard_order():
+    notes = np.zeros((40, 88), dtype=bool)
+    for t, keys in enumerate([[39, 43, 46], [41, 45], [27, 31, 51, 55]] * 13 + [[40]]):
+        notes[t, keys] = True
+    key_y = np.linspace(-0.6, 0.6, 88)
+    offsets = np.array([[-0.05, -0.03, 0.0, 0.02, 0.04], [0.05, 0.03, 0.0, -0.02, -0.04]])
+    plan = make_plan(notes, Geometry(key_y, offsets), (0.1, -0.1), disabled_fingers=(4, 9))
+    used = set(plan.finger_of_key[plan.finger_of_key >= 0].tolist())
+    assert 4 not in used and 9 not in used
+    for t in range(len(notes)):
+        keys = np.flatnonzero(plan.finger_of_key[t] >= 0)
+        fingers = plan.finger_of_key[t, keys]
+        right = fingers[fingers < 5]
+        assert list(right) == sorted(right), "right-hand fingers go up the keyboard thumb first"
+
+
+def test_ik_reaches_a_key():
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    kin = HandKinematics(env.scene, 0)
+    kin.set_base(env.data.qpos)
+    key = env.data.geom_xpos[env.scene.key_geom[51]] + env.scene.key_press_offset[51]
+    tips = kin.fingertips(np.zeros(19))
+    lower, upper = tips.copy(), tips.copy()
+    lower[1] = upper[1] = key + np.array([0.0, 0.0, 0.01])
+    weights = np.ones((5, 3))
+    u, err = kin.solve(lower, upper, weights, np.zeros(19), iterations=20)
+    assert np.abs(err[1]).max() < 0.003
