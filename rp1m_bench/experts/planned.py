@@ -13,6 +13,7 @@ import numpy as np
 
 from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS, TX, HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
+from rp1m_bench.experts.refine import OneStepRefiner
 from rp1m_bench.experts.tracker import ServoTracker
 
 # Geometry of the robopianist piano (metres, world frame; x runs along the keys toward the
@@ -23,7 +24,7 @@ HOVER_Z = 0.062  # idle fingertip sites at least this high: the pads clear the b
 WHITE_X_RANGE = (0.038, 0.07)  # press white keys in front of the black keys (which end at 0.015)
 BLACK_X_RANGE = (-0.04, 0.008)  # anywhere along a black key, short of its front edge
 Y_SLACK = 0.002  # m a pressing fingertip may sit off its key's centre line
-MAX_MISS = 0.007  # m: a pressing finger further off its key than this is not used
+MAX_MISS = 0.004  # m: a pressing finger further off its key than this is not used
 NEAR_NEXT_KEY = 0.03  # m: an idle finger hovers over its next key when the hand is this close
 TX_PRIOR = 1.0  # how firmly the IK keeps the forearm where the plan put the hand
 BLACK = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(88)])
@@ -36,7 +37,10 @@ class PlannedExpert:
 
     name = "expert"
 
-    def __init__(self, horizon: int = 3, ik_iterations: int = 6, noise: float = 0.0) -> None:
+    def __init__(
+        self, horizon: int = 3, ik_iterations: int = 6, noise: float = 0.0, refine: bool = True
+    ) -> None:
+        self.refine = refine
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
@@ -67,6 +71,7 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
+        self.refiner = OneStepRefiner(scene, data)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         env = self.env
@@ -74,6 +79,12 @@ class PlannedExpert:
         end = len(self._targets) - 1
         window = self._targets[[min(t + k, end) for k in range(self.horizon)]]
         u = self.tracker.control(env.data, window)
+        if self.refine:
+            step = min(t, end)
+            fk = self.plan.finger_of_key[step]
+            pressing = [{int(f) for f in fk if 0 <= f < 5}, {int(f) - 5 for f in fk if f >= 5}]
+            split = float(self.plan.hand_y[step].mean())
+            u = self.refiner.refine(env.data, u, env.song.notes[step], pressing, split, self._points[:, 1])
         if self.noise > 0:
             span = self.tracker.high - self.tracker.low
             u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)

@@ -22,7 +22,7 @@ class ServoTracker:
     """Maps (simulator state, next H actuator targets) to the 38 hand controls."""
 
     def __init__(
-        self, scene: Scene, horizon: int = 3, effort: float = 0.05, observer_gain: float = 0.5
+        self, scene: Scene, horizon: int = 3, effort: float = 0.01, observer_gain: float = 0.5
     ) -> None:
         m = scene.model
         self.model, self.horizon, self.effort = m, horizon, effort
