@@ -81,10 +81,10 @@ class PlannedExpert:
         u = self.tracker.control(env.data, window)
         if self.refine:
             step = min(t, end)
-            fk = self.plan.finger_of_key[step]
-            pressing = [{int(f) for f in fk if 0 <= f < 5}, {int(f) - 5 for f in fk if f >= 5}]
             split = float(self.plan.hand_y[step].mean())
-            u = self.refiner.refine(env.data, u, env.song.notes[step], pressing, split, self._points[:, 1])
+            u = self.refiner.refine(
+                env.data, u, env.song.notes[step], self.plan.finger_of_key[step], split, self._points[:, :2]
+            )
         if self.noise > 0:
             span = self.tracker.high - self.tracker.low
             u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)

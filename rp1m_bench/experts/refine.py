@@ -62,21 +62,65 @@ class OneStepRefiner:
         deltas += [wrist(0.08), wrist(-0.08), lateral(0.004), lateral(-0.004), both(deeper), both(lift_idle)]
         return deltas
 
-    def refine(self, data: mujoco.MjData, u: np.ndarray, goal_keys: np.ndarray, pressing: list[set[int]], split_y: float, key_y: np.ndarray) -> np.ndarray:
-        """Returns u corrected per hand by the candidate that best plays `goal_keys` next step."""
+    def _simulate(self, data: mujoco.MjData, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Returns (key activations, key depths in [0, 1], fingertips) one step after controls u."""
         m, s = self.model, self.scratch
-        right_keys = key_y >= split_y
+        mujoco.mj_copyData(s, m, data)
+        s.ctrl[self.scene.hand_actuators] = u
+        mujoco.mj_step2(m, s)
+        mujoco.mj_step(m, s, N_SUBSTEPS - 1)
+        mujoco.mj_step1(m, s)
+        angle = np.clip(s.qpos[self.scene.key_qpos], 0.0, self._key_max)
+        active = np.abs(angle - self._key_max) <= KEY_ACTIVATION_THRESHOLD
+        return active, angle / self._key_max, s.site_xpos[self.scene.fingertip_site].copy()
+
+    def _targeted(self, active, goal_keys, tips, key_xy, finger_of_key) -> np.ndarray:
+        """Returns a correction aimed at one simulated outcome's mistakes, finger by finger."""
+        delta = np.zeros(2 * N_HAND_ACTUATORS)
+        for k in np.flatnonzero(goal_keys & ~active):  # a due key not down: push its finger
+            f = finger_of_key[k]
+            if f >= 0 and f % 5 != 0:
+                j3, j0 = FINGER_FLEX[f % 5]
+                base = (f // 5) * N_HAND_ACTUATORS
+                delta[base + j3] += 0.15
+                delta[base + j0] += 0.3
+        pressing = set(int(f) for f in finger_of_key[goal_keys] if f >= 0)
+        for k in np.flatnonzero(active & ~goal_keys):  # a wrong key down: lift the idle finger on it
+            f = int(np.argmin(np.linalg.norm(tips[:, :2] - key_xy[k], axis=1)))
+            if f not in pressing and f % 5 != 0:
+                j3, j0 = FINGER_FLEX[f % 5]
+                base = (f // 5) * N_HAND_ACTUATORS
+                delta[base + j3] -= 0.25
+                delta[base + j0] -= 0.3
+        return delta
+
+    def refine(
+        self,
+        data: mujoco.MjData,
+        u: np.ndarray,
+        goal_keys: np.ndarray,
+        finger_of_key: np.ndarray,
+        split_y: float,
+        key_xy: np.ndarray,
+    ) -> np.ndarray:
+        """Returns u corrected per hand by the candidate that best plays `goal_keys` next step.
+
+        finger_of_key (88,) is the plan's finger for each due key; split_y divides the keys
+        between the hands for scoring; key_xy (88, 2) are the keys' press points.
+        """
+        right_keys = key_xy[:, 1] >= split_y
+        pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         best = [(-np.inf, None), (-np.inf, None)]
-        for delta in self._candidates(pressing):
-            candidate = np.clip(u + delta, self.low, self.high)
-            mujoco.mj_copyData(s, m, data)
-            s.ctrl[self.scene.hand_actuators] = candidate
-            mujoco.mj_step2(m, s)
-            mujoco.mj_step(m, s, N_SUBSTEPS - 1)
-            mujoco.mj_step1(m, s)
-            angle = np.clip(s.qpos[self.scene.key_qpos], 0.0, self._key_max)
-            depth = angle / self._key_max
-            active = np.abs(angle - self._key_max) <= KEY_ACTIVATION_THRESHOLD
+        candidates = self._candidates(pressing)
+        i = 0
+        while i < len(candidates):
+            delta = candidates[i]
+            active, depth, tips = self._simulate(data, np.clip(u + delta, self.low, self.high))
+            if i == 0:  # after seeing the nominal outcome, add a correction aimed at its mistakes
+                targeted = self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
+                if targeted.any():
+                    candidates.append(targeted)
+            i += 1
             for hand, region in ((0, right_keys), (1, ~right_keys)):
                 g, a, dep = goal_keys[region], active[region], depth[region]
                 tp, fp, fn = np.sum(g & a), np.sum(~g & a), np.sum(g & ~a)
