@@ -161,6 +161,78 @@ def _fmt(value) -> str:
     return "–" if value is None else f"{value:.3f}"
 
 
+# -- specialists ------------------------------------------------------------------------------
+
+
+def run_specialists(
+    songs: list[str],
+    steps: int,
+    out: Path,
+    reward: str = "ot",
+    seed: int = 0,
+    overrides: dict | None = None,
+    eval_every: int = 10_000,
+    wandb_mode: str = "offline",
+    ray_address: str | None = None,
+) -> dict[str, dict]:
+    """Trains one specialist per song (in `out/<song>`), locally or one Ray task per song."""
+    from rp1m_bench.experts.droq.agent import DroQConfig
+
+    config = DroQConfig.load(overrides=overrides)
+    folders = {song: Path(out) / song.replace(":", "_").replace("/", "_").replace("#", "-") for song in songs}
+    if len(songs) == 1 and ray_address is None:
+        folders = {songs[0]: Path(out)}
+
+    def one(song: str) -> dict:
+        from rp1m_bench.experts.droq.train import train_specialist
+
+        result = train_specialist(
+            song, steps, folders[song], config, seed, reward, eval_every, wandb_mode=wandb_mode,
+            progress=ray_address is None,
+        )
+        last = result.history[-1] if result.history else {}
+        return {"out": str(result.out), "steps": result.steps, "f1": last.get("f1"),
+                "env_steps_per_second": result.env_steps_per_second}
+
+    if ray_address is None:
+        return {song: one(song) for song in songs}
+    try:
+        import ray
+    except ImportError as exc:
+        raise Rp1mError("--ray-address needs Ray: .venv/bin/pip install 'ray[default]'") from exc
+    ray.init(address=ray_address if ray_address != "local" else None, ignore_reinit_error=True)
+    remote = ray.remote(num_cpus=1)(one)
+    refs = {song: remote.remote(song) for song in songs}
+    results = {}
+    for song, ref in refs.items():
+        try:
+            results[song] = ray.get(ref)
+        except Exception as exc:  # one failed song does not stop the others
+            results[song] = {"error": str(exc).splitlines()[-1]}
+    return results
+
+
+def _cmd_specialist(args) -> int:
+    if not (args.song or args.songs):
+        raise Rp1mError("specialist train needs --song ID (or --songs ID ...)")
+    overrides = dict(_parse_override(o) for o in args.set or [])
+    results = run_specialists(
+        args.songs or [args.song], args.steps, args.out, args.reward, args.seed, overrides,
+        args.eval_every, args.wandb_mode, args.ray_address,
+    )
+    print(json.dumps(results, indent=2))
+    return 1 if any("error" in r for r in results.values()) else 0
+
+
+def _parse_override(text: str) -> tuple[str, object]:
+    import yaml
+
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise Rp1mError(f"--set takes key=value, got {text!r}")
+    return key, yaml.safe_load(value)
+
+
 # -- demo -------------------------------------------------------------------------------------
 
 
@@ -216,6 +288,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--disable-fingers", default=None, help="e.g. rh_little,lh_little")
     p.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     p.set_defaults(func=_cmd_eval, default_split="id")
+
+    p = sub.add_parser("specialist", help="OT-DroQ specialists (the paper's per-song RL experts)")
+    spec = p.add_subparsers(dest="specialist_command", required=True)
+    p = spec.add_parser("train", help="train (or resume) a specialist on a song")
+    p.add_argument("--song", default=None)
+    p.add_argument("--songs", nargs="+", default=None, help="several songs: one specialist each")
+    p.add_argument("--steps", type=int, required=True)
+    p.add_argument("--out", type=Path, default=Path("runs/specialist"))
+    p.add_argument("--reward", choices=("ot", "human", "none"), default="ot", help="fingering reward")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--eval-every", type=int, default=10_000)
+    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="override configs/droq.yaml")
+    p.add_argument("--wandb-mode", choices=("offline", "online", "disabled"), default="offline")
+    p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
+    p.set_defaults(func=_cmd_specialist)
 
     p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
     p.add_argument("--songs", type=int, default=3)

@@ -65,11 +65,21 @@ def _expert(arg: str) -> Actor:
     )
 
 
+def _specialist(arg: str) -> Actor:
+    """`specialist:PATH`: a trained DroQ specialist (the folder `specialist train --out` wrote)."""
+    if not arg:
+        raise ActorError("specialist actors need a path: --actor specialist:runs/twinkle")
+    from rp1m_bench.experts.droq.train import SpecialistActor
+
+    return SpecialistActor(arg)
+
+
 ActorFactory = Callable[[str], Actor]
 _REGISTRY: dict[str, ActorFactory] = {
     "none": lambda arg: NoneActor(),
     "random": lambda arg: RandomActor(),
     "expert": _expert,
+    "specialist": _specialist,
 }
 FLOORS = ("none", "random")
 

@@ -1,0 +1,152 @@
+"""DroQ: SAC with a small dropout + LayerNorm Q ensemble, learnable temperature."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from rp1m_bench.experts.droq.networks import Actor, QEnsemble
+
+
+@dataclass
+class DroQConfig:
+    """Hyperparameters; configs/droq.yaml holds RP1M's values. Unknown keys are errors."""
+
+    hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 256])
+    activation: str = "gelu"
+    critic_dropout: float = 0.01
+    critic_layer_norm: bool = True
+    num_critics: int = 2
+    discount: float = 0.88
+    actor_lr: float = 3e-4
+    critic_lr: float = 3e-4
+    temperature_lr: float = 3e-4
+    init_temperature: float = 1.0
+    target_entropy_scale: float = 0.5
+    batch_size: int = 256
+    buffer_size: int = 1_000_000
+    warmup_steps: int = 5000
+    update_interval: int = 2
+    tau: float = 0.05
+
+    @classmethod
+    def load(cls, path: Path | None = None, overrides: dict | None = None) -> "DroQConfig":
+        """Returns the config in `path` (default configs/droq.yaml) with `overrides` applied."""
+        import yaml
+
+        from rp1m_bench.music.splits import configs_dir
+
+        data = yaml.safe_load(Path(path or configs_dir() / "droq.yaml").read_text()) or {}
+        data.update(overrides or {})
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise ValueError(f"unknown DroQ config keys {unknown}; known: {sorted(known)}")
+        if data.get("activation", "gelu") != "gelu":
+            raise ValueError("only activation: gelu is implemented")
+        return cls(**data)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+class DroQ:
+    """Actor, critic ensemble, target critic, temperature and their optimisers."""
+
+    def __init__(self, obs_dim: int, act_dim: int, config: DroQConfig, seed: int = 0) -> None:
+        torch.manual_seed(seed)
+        c = self.config = config
+        self.actor = Actor(obs_dim, act_dim, c.hidden_dims)
+        self.critic = QEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, c.critic_dropout, c.critic_layer_norm)
+        self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
+        self.log_alpha = torch.tensor(float(np.log(c.init_temperature)), requires_grad=True)
+        self.target_entropy = -c.target_entropy_scale * act_dim
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.critic_lr)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=c.temperature_lr)
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """Returns an action in [-1, 1]^A for one observation."""
+        action, _ = self.actor(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0), deterministic)
+        return action[0].numpy()
+
+    def update(self, obs, act, rew, next_obs, discount) -> dict[str, float]:
+        """One gradient step of critic, actor and temperature on a batch of tensors."""
+        c = self.config
+        alpha = self.log_alpha.exp().detach()
+        with torch.no_grad():
+            next_act, next_logp = self.actor(next_obs)
+            next_q = self.target_critic(next_obs, next_act).min(dim=0).values
+            target = rew + c.discount * discount * (next_q - alpha * next_logp)
+        q = self.critic(obs, act)
+        critic_loss = F.mse_loss(q, target.expand_as(q), reduction="none").mean(dim=1).sum()
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        new_act, logp = self.actor(obs)
+        self.critic.requires_grad_(False)
+        q_pi = self.critic(obs, new_act).mean(dim=0)
+        self.critic.requires_grad_(True)
+        actor_loss = (alpha * logp - q_pi).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+
+        alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        self.alpha_opt.zero_grad(set_to_none=True)
+        alpha_loss.backward()
+        self.alpha_opt.step()
+
+        with torch.no_grad():
+            for p, tp in zip(self.critic.parameters(), self.target_critic.parameters()):
+                tp.lerp_(p, c.tau)
+        return {
+            "critic_loss": float(critic_loss.detach()),
+            "actor_loss": float(actor_loss.detach()),
+            "temperature": float(alpha),
+            "entropy": float(-logp.mean()),
+        }
+
+    # -- state for safetensors checkpoints ----------------------------------------------------
+
+    def tensors(self) -> dict[str, torch.Tensor]:
+        """Returns every tensor needed to resume: networks, optimiser moments, temperature."""
+        out = {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
+        out.update({f"critic.{k}": v for k, v in self.critic.state_dict().items()})
+        out.update({f"target_critic.{k}": v for k, v in self.target_critic.state_dict().items()})
+        out["log_alpha"] = self.log_alpha.detach().reshape(1)
+        for name, opt in (("actor_opt", self.actor_opt), ("critic_opt", self.critic_opt), ("alpha_opt", self.alpha_opt)):
+            for pid, state in opt.state_dict()["state"].items():
+                for key, value in state.items():
+                    out[f"{name}.{pid}.{key}"] = torch.as_tensor(value).reshape(-1) if key == "step" else value
+        return {k: v.detach().contiguous().clone() for k, v in out.items()}
+
+    def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
+        """Restores what `tensors` returned."""
+        for prefix, module in (("actor", self.actor), ("critic", self.critic), ("target_critic", self.target_critic)):
+            module.load_state_dict({k[len(prefix) + 1 :]: v for k, v in tensors.items() if k.startswith(prefix + ".")})
+        with torch.no_grad():
+            self.log_alpha.copy_(tensors["log_alpha"][0])
+        for name, opt in (("actor_opt", self.actor_opt), ("critic_opt", self.critic_opt), ("alpha_opt", self.alpha_opt)):
+            state = opt.state_dict()
+            groups = state["param_groups"]
+            n_params = sum(len(g["params"]) for g in groups)
+            restored = {}
+            for pid in range(n_params):
+                entry = {
+                    key.split(".")[-1]: v
+                    for key, v in tensors.items()
+                    if key.startswith(f"{name}.{pid}.")
+                }
+                if entry:
+                    if "step" in entry:
+                        entry["step"] = entry["step"].reshape(())
+                    restored[pid] = entry
+            opt.load_state_dict({"state": restored, "param_groups": groups})

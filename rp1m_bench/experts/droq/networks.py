@@ -1,0 +1,78 @@
+"""DroQ's networks: a tanh-Gaussian actor and a Q ensemble fused into batched matmuls."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+
+
+class EnsembleLinear(nn.Module):
+    """`n` independent linear layers applied in one batched matmul: (n, B, in) -> (n, B, out)."""
+
+    def __init__(self, n: int, fan_in: int, fan_out: int) -> None:
+        super().__init__()
+        bound = 1.0 / math.sqrt(fan_in)  # nn.Linear's default initialisation, per member
+        self.weight = nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+class QEnsemble(nn.Module):
+    """Q(s, a) for every member: Linear → Dropout → LayerNorm → GELU per hidden layer (DroQ)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], n: int, dropout: float, layer_norm: bool) -> None:
+        super().__init__()
+        dims = [obs_dim + act_dim, *hidden]
+        self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in zip(dims[:-1], dims[1:]))
+        self.norm_weight = nn.ParameterList(nn.Parameter(torch.ones(n, 1, h)) for h in hidden)
+        self.norm_bias = nn.ParameterList(nn.Parameter(torch.zeros(n, 1, h)) for h in hidden)
+        self.head = EnsembleLinear(n, dims[-1], 1)
+        self.n, self.dropout, self.layer_norm = n, dropout, layer_norm
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """Returns (n, B) Q-values."""
+        x = torch.cat([obs, act], dim=-1).unsqueeze(0).expand(self.n, -1, -1)
+        for layer, w, b in zip(self.layers, self.norm_weight, self.norm_bias):
+            x = layer(x)
+            if self.dropout > 0:
+                x = F.dropout(x, self.dropout, self.training)
+            if self.layer_norm:
+                x = F.layer_norm(x, x.shape[-1:]) * w + b
+            x = F.gelu(x)
+        return self.head(x).squeeze(-1)
+
+
+class Actor(nn.Module):
+    """A tanh-squashed Gaussian policy over actions in [-1, 1]."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: list[int]) -> None:
+        super().__init__()
+        layers, fan_in = [], obs_dim
+        for h in hidden:
+            layers += [nn.Linear(fan_in, h), nn.GELU()]
+            fan_in = h
+        self.body = nn.Sequential(*layers)
+        self.mean = nn.Linear(fan_in, act_dim)
+        self.log_std = nn.Linear(fan_in, act_dim)
+
+    def forward(self, obs: torch.Tensor, deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """Returns (action in [-1, 1], its log-probability)."""
+        h = self.body(obs)
+        mean = self.mean(h)
+        if deterministic:
+            return torch.tanh(mean), torch.zeros(mean.shape[:-1])
+        log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        std = log_std.exp()
+        pre = mean + std * torch.randn_like(mean)
+        action = torch.tanh(pre)
+        log_prob = (-0.5 * ((pre - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+        # change of variables for tanh, in the numerically stable form
+        log_prob = log_prob - (2 * (math.log(2) - pre - F.softplus(-2 * pre))).sum(-1)
+        return action, log_prob

@@ -1,0 +1,208 @@
+"""Train one OT-DroQ specialist on one song, with periodic evaluation and resumable checkpoints.
+
+Layout of `out/`: `checkpoint/` (agent.safetensors, replay.safetensors, state.json: the newest
+resumable state, written atomically), `history.json` (evaluations), `specialist.safetensors` +
+`specialist.json` (the actor alone, for `--actor specialist:out/`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import load_file, save_file
+
+from rp1m_bench.env import EnvConfig, PianoEnv
+from rp1m_bench.errors import Rp1mError
+from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
+from rp1m_bench.experts.droq.replay import ReplayBuffer
+
+
+@dataclass
+class TrainResult:
+    song: str
+    steps: int
+    history: list[dict]
+    out: Path
+    env_steps_per_second: float
+
+
+class _Scale:
+    """Maps [-1, 1] actions to the env's bounds and back."""
+
+    def __init__(self, env: PianoEnv) -> None:
+        spec = env.action_spec()
+        self.low, self.high = spec.minimum, spec.maximum
+
+    def to_env(self, a: np.ndarray) -> np.ndarray:
+        return self.low + (np.clip(a, -1, 1) + 1) * 0.5 * (self.high - self.low)
+
+
+class SpecialistActor:
+    """A trained specialist's actor as an evaluation/collection actor (deterministic)."""
+
+    name = "specialist"
+
+    def __init__(self, path: str | Path) -> None:
+        path = Path(path)
+        meta_path = path / "specialist.json" if path.is_dir() else path.with_suffix(".json")
+        weights = meta_path.with_suffix(".safetensors")
+        if not meta_path.is_file() or not weights.is_file():
+            raise Rp1mError(f"{path}: no specialist.json + specialist.safetensors there; train one first")
+        self.meta = json.loads(meta_path.read_text())
+        config = DroQConfig(**self.meta["config"])
+        self.agent = DroQ(self.meta["obs_dim"], self.meta["act_dim"], config)
+        self.agent.actor.load_state_dict(load_file(str(weights)))
+        self.agent.actor.eval()
+
+    def reset(self, env, seed: int) -> None:
+        self._scale = _Scale(env)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        return self._scale.to_env(self.agent.act(observation, deterministic=True))
+
+
+def _evaluate(env: PianoEnv, agent: DroQ, seed: int) -> dict:
+    from rp1m_bench.evaluation import rollout
+
+    class _Greedy:
+        name = "specialist"
+
+        def reset(self, env, seed):
+            self.scale = _Scale(env)
+
+        def act(self, obs):
+            return self.scale.to_env(agent.act(obs, deterministic=True))
+
+    episode = rollout(env, _Greedy(), seed)
+    return {**episode.metrics(), "return": float(episode.rewards.sum())}
+
+
+def train_specialist(
+    song: str,
+    steps: int,
+    out: Path,
+    config: DroQConfig | None = None,
+    seed: int = 0,
+    fingering_reward: str = "ot",
+    eval_every: int = 10_000,
+    checkpoint_every: int = 10_000,
+    wandb_mode: str = "offline",
+    progress: bool = True,
+) -> TrainResult:
+    """Trains (or resumes, when `out/checkpoint` exists) a specialist to `steps` env steps."""
+    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    config = config or DroQConfig.load()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = PianoEnv(song, EnvConfig(fingering_reward=fingering_reward), seed=seed)
+    scale = _Scale(env)
+    obs_dim, act_dim = env.observation_spec().shape[0], env.action_spec().shape[0]
+    agent = DroQ(obs_dim, act_dim, config, seed)
+    buffer = ReplayBuffer(min(config.buffer_size, max(steps, 1)), obs_dim, act_dim, seed)
+    rng = np.random.default_rng(seed)
+    state = {"step": 0, "episode": 0, "history": []}
+    ckpt = out / "checkpoint"
+    old = ckpt.with_name(ckpt.name + ".old")
+    if not ckpt.exists() and (old / "state.json").is_file():  # killed mid-swap: the old one is whole
+        old.rename(ckpt)
+    if (ckpt / "state.json").is_file():
+        state = json.loads((ckpt / "state.json").read_text())
+        if state["song"] != song or state["fingering_reward"] != fingering_reward:
+            raise Rp1mError(f"{out}: holds a run of {state['song']} ({state['fingering_reward']}); use another --out")
+        agent.load_tensors(load_file(str(ckpt / "agent.safetensors")))
+        buffer.load(ckpt / "replay.safetensors")
+        rng.bit_generator.state = state["rng"]
+        buffer.rng.bit_generator.state = state["buffer_rng"]
+        torch.set_rng_state(load_file(str(ckpt / "agent.safetensors"))["torch_rng"])
+    run = _wandb(wandb_mode, out, song, config, fingering_reward)
+    step = state["step"]
+    ts = env.reset(seed=int(rng.integers(2**31)))
+    bar = _bar(progress, song, steps, step)
+    start, start_step = time.perf_counter(), step
+    while step < steps:
+        obs = ts.observation
+        if step < config.warmup_steps:
+            action = rng.uniform(-1, 1, act_dim)
+        else:
+            action = agent.act(obs)
+        ts = env.step(scale.to_env(action))
+        buffer.add(obs, action, ts.reward, ts.observation, ts.discount if not ts.last() else 1.0)
+        step += 1
+        if ts.last():
+            state["episode"] += 1
+            ts = env.reset(seed=int(rng.integers(2**31)))
+        if step >= config.warmup_steps and step % config.update_interval == 0:
+            metrics = agent.update(*buffer.sample(config.batch_size))
+            if run is not None and step % 1000 == 0:
+                run.log(metrics, step=step)
+        if step % eval_every == 0 or step == steps:
+            result = {"step": step, **_evaluate(PianoEnv(song, env.config, scene=env.scene), agent, seed)}
+            state["history"].append(result)
+            if run is not None:
+                run.log({f"eval/{k}": v for k, v in result.items() if k != "step"}, step=step)
+        if step % checkpoint_every == 0 or step == steps:
+            state.update(step=step, song=song, fingering_reward=fingering_reward,
+                         rng=rng.bit_generator.state, buffer_rng=buffer.rng.bit_generator.state,
+                         config=config.to_json(), seed=seed)
+            _save_checkpoint(ckpt, agent, buffer, state)
+        bar(step)
+    rate = (step - start_step) / max(time.perf_counter() - start, 1e-9)
+    save_file({k: v.contiguous() for k, v in agent.actor.state_dict().items()}, str(out / "specialist.safetensors"))
+    (out / "specialist.json").write_text(json.dumps(
+        {"song": song, "steps": step, "seed": seed, "fingering_reward": fingering_reward,
+         "config": config.to_json(), "obs_dim": obs_dim, "act_dim": act_dim}, indent=2))
+    (out / "history.json").write_text(json.dumps(state["history"], indent=2))
+    if run is not None:
+        run.finish()
+    return TrainResult(song, step, state["history"], out, rate)
+
+
+def _save_checkpoint(ckpt: Path, agent: DroQ, buffer: ReplayBuffer, state: dict) -> None:
+    # write beside, then swap: a kill at any moment leaves the previous checkpoint whole
+    tmp = ckpt.with_name(ckpt.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    tensors = agent.tensors()
+    tensors["torch_rng"] = torch.get_rng_state()
+    save_file(tensors, str(tmp / "agent.safetensors"))
+    buffer.save(tmp / "replay.safetensors")
+    (tmp / "state.json").write_text(json.dumps(state))
+    old = ckpt.with_name(ckpt.name + ".old")
+    shutil.rmtree(old, ignore_errors=True)
+    if ckpt.exists():
+        ckpt.rename(old)
+    tmp.rename(ckpt)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _wandb(mode: str, out: Path, song: str, config: DroQConfig, reward: str):
+    if mode == "disabled":
+        return None
+    try:
+        import wandb
+    except ImportError:
+        return None
+    return wandb.init(project="rp1m-specialists", name=f"{song}-{reward}", dir=str(out), mode=mode,
+                      config={**config.to_json(), "song": song, "fingering_reward": reward}, reinit=True)
+
+
+def _bar(enabled: bool, song: str, total: int, done: int):
+    if not enabled:
+        return lambda step: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=done, desc=f"specialist {song}", unit="step", smoothing=0.05)
+
+    def update(step: int) -> None:
+        bar.update(step - bar.n)
+        if step >= total:
+            bar.close()
+
+    return update

@@ -1,0 +1,64 @@
+"""DroQ specialists: training runs, checkpoints round-trip, resume continues, seeds repeat."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from rp1m_bench.cli import main
+from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
+from rp1m_bench.experts.droq.train import train_specialist
+from rp1m_bench.evaluation import evaluate_song
+
+SONG = "robopianist:TwinkleTwinkleRousseau#0"
+TINY = {"hidden_dims": [32, 32], "batch_size": 16, "warmup_steps": 60, "buffer_size": 1000}
+
+
+def test_config_is_locked():
+    with pytest.raises(ValueError, match="unknown DroQ config keys \\['hiden_dims'\\]"):
+        DroQConfig.load(overrides={"hiden_dims": [1]})
+    c = DroQConfig.load()
+    assert (c.discount, c.tau, c.num_critics, c.critic_dropout) == (0.88, 0.05, 2, 0.01)
+
+
+def test_checkpoint_tensors_round_trip():
+    config = DroQConfig.load(overrides=TINY)
+    a, b = DroQ(10, 3, config, seed=0), DroQ(10, 3, config, seed=1)
+    batch = (torch.rand(16, 10), torch.rand(16, 3) * 2 - 1, torch.rand(16), torch.rand(16, 10), torch.ones(16))
+    a.update(*batch)
+    b.load_tensors(a.tensors())
+    for key, value in a.tensors().items():
+        torch.testing.assert_close(b.tensors()[key], value, msg=key)
+    obs = np.random.default_rng(0).random(10)
+    np.testing.assert_array_equal(a.act(obs, deterministic=True), b.act(obs, deterministic=True))
+
+
+def test_train_resume_and_seeded_repeat(tmp_path):
+    config = DroQConfig.load(overrides=TINY)
+    first = train_specialist(SONG, 120, tmp_path / "a", config, seed=3, eval_every=120, checkpoint_every=60,
+                             wandb_mode="disabled", progress=False)
+    assert first.steps == 120 and first.history[-1]["step"] == 120
+    assert 0.0 <= first.history[-1]["f1"] <= 1.0
+    resumed = train_specialist(SONG, 180, tmp_path / "a", config, seed=3, eval_every=60,
+                               wandb_mode="disabled", progress=False)
+    assert resumed.steps == 180 and [h["step"] for h in resumed.history] == [120, 180]
+    state = json.loads((tmp_path / "a" / "checkpoint" / "state.json").read_text())
+    assert state["step"] == 180
+    again = train_specialist(SONG, 120, tmp_path / "b", config, seed=3, eval_every=120,
+                             wandb_mode="disabled", progress=False)
+    assert again.history[-1] == first.history[-1]  # same seed: the same return to the last digit
+    result = evaluate_song(f"specialist:{tmp_path / 'a'}", SONG)
+    assert result.error is None and result.steps == 197
+
+
+def test_specialist_errors(tmp_path, capsys):
+    assert "no specialist.json" in evaluate_song(f"specialist:{tmp_path}", SONG).error
+    assert main(["specialist", "train", "--steps", "10"]) == 2
+    assert "needs --song" in capsys.readouterr().err
+    (tmp_path / "run").mkdir()
+    train_specialist(SONG, 10, tmp_path / "run", DroQConfig.load(overrides=TINY), eval_every=10,
+                     wandb_mode="disabled", progress=False)
+    with pytest.raises(Exception, match="holds a run of"):
+        train_specialist("robopianist:CMajorScaleTwoHands#0", 20, tmp_path / "run",
+                         DroQConfig.load(overrides=TINY), wandb_mode="disabled", progress=False)
