@@ -62,3 +62,19 @@ def test_specialist_errors(tmp_path, capsys):
     with pytest.raises(Exception, match="holds a run of"):
         train_specialist("robopianist:CMajorScaleTwoHands#0", 20, tmp_path / "run",
                          DroQConfig.load(overrides=TINY), wandb_mode="disabled", progress=False)
+
+
+def test_replay_next_observations_across_episodes_and_wraparound(tmp_path):
+    from rp1m_bench.experts.droq.replay import ReplayBuffer
+
+    buf = ReplayBuffer(5, 1, 1)
+    # two episodes: observations 0,1,2 (final next 3) then 10,11,... ; capacity 5 wraps around
+    stream = [(0, 1, False), (1, 2, False), (2, 3, True), (10, 11, False), (11, 12, False), (12, 13, False), (13, 14, False)]
+    for o, n, last in stream:
+        buf.add([o], [0.0], 0.0, [n], 1.0, last=last)
+    nexts = dict(zip(buf.obs[:, 0].tolist(), buf._next_obs(np.arange(5))[:, 0].tolist()))
+    assert nexts == {2: 3, 10: 11, 11: 12, 12: 13, 13: 14}
+    buf.save(tmp_path / "r.safetensors")
+    other = ReplayBuffer(5, 1, 1)
+    other.load(tmp_path / "r.safetensors")
+    np.testing.assert_array_equal(other._next_obs(np.arange(5)), buf._next_obs(np.arange(5)))

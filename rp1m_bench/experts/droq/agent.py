@@ -66,9 +66,12 @@ class DroQ:
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.tensor(float(np.log(c.init_temperature)), requires_grad=True)
         self.target_entropy = -c.target_entropy_scale * act_dim
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.critic_lr)
+        # fused Adam: one kernel per step instead of a dozen small ops per parameter
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=c.critic_lr, fused=True)
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=c.temperature_lr)
+        self._critic_params = list(self.critic.parameters())
+        self._target_params = list(self.target_critic.parameters())
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
@@ -105,8 +108,7 @@ class DroQ:
         self.alpha_opt.step()
 
         with torch.no_grad():
-            for p, tp in zip(self.critic.parameters(), self.target_critic.parameters()):
-                tp.lerp_(p, c.tau)
+            torch._foreach_lerp_(self._target_params, self._critic_params, c.tau)
         return {
             "critic_loss": float(critic_loss.detach()),
             "actor_loss": float(actor_loss.detach()),

@@ -1,4 +1,9 @@
-"""A uniform replay buffer in preallocated float32 arrays; saved with safetensors to resume."""
+"""A uniform replay buffer in preallocated float32 arrays; saved with safetensors to resume.
+
+Observations are stored once: the next observation of a transition is the observation of the
+following slot, except at an episode's end, whose final observation is kept aside. That halves
+memory (1M RP1M transitions: 4.6 GB instead of 9.2 GB).
+"""
 
 from __future__ import annotations
 
@@ -10,39 +15,59 @@ from safetensors.numpy import load_file, save_file
 
 
 class ReplayBuffer:
-    """Transitions (obs, action, reward, next_obs, discount); the oldest are overwritten."""
+    """Transitions (obs, action, reward, next_obs, discount); the oldest are overwritten.
+
+    `add` must be called in episode order; `last=True` marks an episode's final transition.
+    """
 
     def __init__(self, capacity: int, obs_dim: int, act_dim: int, seed: int = 0) -> None:
         self.capacity = capacity
         self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
-        self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
         self.action = np.zeros((capacity, act_dim), dtype=np.float32)
         self.reward = np.zeros(capacity, dtype=np.float32)
         self.discount = np.zeros(capacity, dtype=np.float32)
+        self.last = np.zeros(capacity, dtype=bool)
+        self.final_obs: dict[int, np.ndarray] = {}  # slot -> next observation, for episode ends
         self.size = 0
         self.cursor = 0
+        self._pending: np.ndarray | None = None  # next_obs of the newest slot, until its successor
         self.rng = np.random.default_rng(seed)
 
-    def add(self, obs, action, reward, next_obs, discount) -> None:
+    def add(self, obs, action, reward, next_obs, discount, last: bool = False) -> None:
         i = self.cursor
+        self.final_obs.pop(i, None)
         self.obs[i], self.action[i], self.reward[i] = obs, action, reward
-        self.next_obs[i], self.discount[i] = next_obs, discount
+        self.discount[i], self.last[i] = discount, last
+        if last:
+            self.final_obs[i] = np.asarray(next_obs, dtype=np.float32).copy()
+        self._pending = None if last else np.asarray(next_obs, dtype=np.float32).copy()
         self.cursor = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
+
+    def _next_obs(self, idx: np.ndarray) -> np.ndarray:
+        out = self.obs[(idx + 1) % self.capacity]
+        newest = (self.cursor - 1) % self.capacity
+        for j in np.flatnonzero(self.last[idx] | (idx == newest)):
+            i = int(idx[j])
+            out[j] = self.final_obs[i] if self.last[i] else self._pending
+        return out
 
     def sample(self, batch_size: int) -> tuple[torch.Tensor, ...]:
         """Returns a batch of tensors: obs, action, reward, next_obs, discount."""
         idx = self.rng.integers(0, self.size, batch_size)
-        return tuple(
-            torch.from_numpy(a[idx]) for a in (self.obs, self.action, self.reward, self.next_obs, self.discount)
-        )
+        arrays = (self.obs[idx], self.action[idx], self.reward[idx], self._next_obs(idx), self.discount[idx])
+        return tuple(torch.from_numpy(np.ascontiguousarray(a)) for a in arrays)
 
     def save(self, path: Path) -> None:
         n = self.size
+        slots = np.array(sorted(self.final_obs), dtype=np.int64)
+        finals = np.stack([self.final_obs[int(s)] for s in slots]) if len(slots) else np.zeros((0, self.obs.shape[1]), np.float32)
+        pending = self._pending if self._pending is not None else np.zeros(0, np.float32)
         save_file(
             {
-                "obs": self.obs[:n], "next_obs": self.next_obs[:n], "action": self.action[:n],
-                "reward": self.reward[:n], "discount": self.discount[:n],
+                "obs": self.obs[:n], "action": self.action[:n], "reward": self.reward[:n],
+                "discount": self.discount[:n], "last": self.last[:n].astype(np.uint8),
+                "final_slots": slots, "final_obs": finals, "pending": pending,
                 "cursor": np.array([self.cursor], dtype=np.int64),
             },
             str(path),
@@ -51,6 +76,9 @@ class ReplayBuffer:
     def load(self, path: Path) -> None:
         data = load_file(str(path))
         n = len(data["reward"])
-        for name in ("obs", "next_obs", "action", "reward", "discount"):
+        for name in ("obs", "action", "reward", "discount"):
             getattr(self, name)[:n] = data[name]
+        self.last[:n] = data["last"].astype(bool)
+        self.final_obs = {int(s): o for s, o in zip(data["final_slots"], data["final_obs"])}
+        self._pending = data["pending"] if len(data["pending"]) else None
         self.size, self.cursor = n, int(data["cursor"][0])

@@ -133,7 +133,7 @@ def train_specialist(
         else:
             action = agent.act(obs)
         ts = env.step(scale.to_env(action))
-        buffer.add(obs, action, ts.reward, ts.observation, ts.discount if not ts.last() else 1.0)
+        buffer.add(obs, action, ts.reward, ts.observation, ts.discount, last=ts.last())
         step += 1
         if ts.last():
             state["episode"] += 1

@@ -1,0 +1,116 @@
+"""DroQ on this CPU: update cost of a naive (one network per critic) vs our fused ensemble, and
+environment steps per second of the whole specialist training loop, side by side in one run.
+
+Usage: .venv/bin/python benchmarks/droq_speed.py [--threads 2] [--loop-steps 2000]
+Target (issue 3): >= 106 env steps/s per specialist, the paper's GPU rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
+from rp1m_bench.experts.droq.networks import Actor
+
+warnings.filterwarnings("ignore")
+
+
+class NaiveDroQ:
+    """The textbook layout: one nn.Sequential per critic, looped over."""
+
+    def __init__(self, obs_dim, act_dim, c: DroQConfig) -> None:
+        def q():
+            layers, fan_in = [], obs_dim + act_dim
+            for h in c.hidden_dims:
+                layers += [nn.Linear(fan_in, h), nn.Dropout(c.critic_dropout), nn.LayerNorm(h), nn.GELU()]
+                fan_in = h
+            return nn.Sequential(*layers, nn.Linear(fan_in, 1))
+
+        self.c = c
+        self.actor = Actor(obs_dim, act_dim, c.hidden_dims)
+        self.critics = nn.ModuleList(q() for _ in range(c.num_critics))
+        self.targets = copy.deepcopy(self.critics)
+        self.log_alpha = torch.zeros((), requires_grad=True)
+        self.opt_a = torch.optim.Adam(self.actor.parameters(), lr=c.actor_lr)
+        self.opt_c = torch.optim.Adam(self.critics.parameters(), lr=c.critic_lr)
+        self.opt_t = torch.optim.Adam([self.log_alpha], lr=c.temperature_lr)
+
+    def update(self, obs, act, rew, next_obs, discount):
+        alpha = self.log_alpha.exp().detach()
+        with torch.no_grad():
+            na, nlp = self.actor(next_obs)
+            x = torch.cat([next_obs, na], -1)
+            nq = torch.min(torch.stack([t(x).squeeze(-1) for t in self.targets]), 0).values
+            target = rew + self.c.discount * discount * (nq - alpha * nlp)
+        x = torch.cat([obs, act], -1)
+        loss = sum(F.mse_loss(q(x).squeeze(-1), target) for q in self.critics)
+        self.opt_c.zero_grad()
+        loss.backward()
+        self.opt_c.step()
+        a, lp = self.actor(obs)
+        x = torch.cat([obs, a], -1)
+        qpi = torch.stack([q(x).squeeze(-1) for q in self.critics]).mean(0)
+        al = (alpha * lp - qpi).mean()
+        self.opt_a.zero_grad()
+        al.backward()
+        self.opt_a.step()
+        tl = -(self.log_alpha * (lp.detach() - 19.5)).mean()
+        self.opt_t.zero_grad()
+        tl.backward()
+        self.opt_t.step()
+        with torch.no_grad():
+            for p, tp in zip(self.critics.parameters(), self.targets.parameters()):
+                tp.lerp_(p, self.c.tau)
+
+
+def time_updates(agent, batch, n: int) -> float:
+    for _ in range(3):
+        agent.update(*batch)
+    start = time.perf_counter()
+    for _ in range(n):
+        agent.update(*batch)
+    return (time.perf_counter() - start) / n * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--updates", type=int, default=30)
+    parser.add_argument("--loop-steps", type=int, default=1500)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    c = DroQConfig.load()
+    obs_dim, act_dim, b = 1144, 39, c.batch_size
+    batch = (torch.rand(b, obs_dim), torch.rand(b, act_dim) * 2 - 1, torch.rand(b), torch.rand(b, obs_dim), torch.ones(b))
+    naive = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)
+    fused = time_updates(DroQ(obs_dim, act_dim, c), batch, args.updates)
+    naive2 = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)  # interleaved repeat
+    print(f"torch {torch.__version__}, {args.threads} threads, batch {b}, obs {obs_dim}, action {act_dim}")
+    print(f"update, naive (one net per critic): {min(naive, naive2):7.1f} ms")
+    print(f"update, fused ensemble (ours):      {fused:7.1f} ms   ({min(naive, naive2) / fused:.2f}x)")
+
+    from rp1m_bench.experts.droq.train import train_specialist
+
+    with tempfile.TemporaryDirectory() as tmp:
+        overrides = {"warmup_steps": 200, "buffer_size": 10_000}
+        t0 = time.perf_counter()
+        result = train_specialist("music21:bach/bwv66.6#0", args.loop_steps, Path(tmp), DroQConfig.load(overrides=overrides),
+                                  eval_every=10**9, checkpoint_every=10**9, wandb_mode="disabled", progress=False)
+        wall = time.perf_counter() - t0
+    print(f"training loop: {result.env_steps_per_second:.0f} env steps/s over {args.loop_steps} steps "
+          f"(one update per {c.update_interval} steps after a 200-step warm-up; {wall:.0f} s in all)")
+    print(f"ratio to the paper's 106 env steps/s: {result.env_steps_per_second / 106:.2f}")
+
+
+if __name__ == "__main__":
+    main()
