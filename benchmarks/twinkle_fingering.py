@@ -20,13 +20,10 @@ REWARDS = ("ot", "human", "none")
 
 def _train(args: tuple) -> list[dict]:
     reward, steps, out, eval_every, seed = args
-    import torch
-
     from rp1m_bench.experts.droq.train import train_specialist
 
-    torch.set_num_threads(1)
     result = train_specialist(SONG, steps, Path(out) / reward, seed=seed, fingering_reward=reward,
-                              eval_every=eval_every, checkpoint_every=eval_every, progress=False)
+                              eval_every=eval_every, checkpoint_every=eval_every, progress=False, threads=1)
     return result.history
 
 
@@ -50,7 +47,7 @@ def plot(histories: dict[str, list[dict]], path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--steps", type=int, required=True)
+    parser.add_argument("--steps", type=int, default=None, help="train to this many steps (required unless --report)")
     parser.add_argument("--out", type=Path, default=Path("runs/twinkle"))
     parser.add_argument("--eval-every", type=int, default=10_000)
     parser.add_argument("--seed", type=int, default=0)
@@ -63,6 +60,8 @@ def main() -> None:
             if state.is_file():
                 histories[r] = json.loads(state.read_text())["history"]
         return report(histories, args.out)
+    if args.steps is None:
+        parser.error("--steps is required unless --report")
     jobs = [(r, args.steps, args.out, args.eval_every, args.seed) for r in REWARDS]
     with ProcessPoolExecutor(len(jobs), mp_context=multiprocessing.get_context("spawn")) as pool:
         histories = dict(zip(REWARDS, pool.map(_train, jobs)))

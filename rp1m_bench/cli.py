@@ -188,7 +188,7 @@ def run_specialists(
 
         result = train_specialist(
             song, steps, folders[song], config, seed, reward, eval_every, wandb_mode=wandb_mode,
-            progress=ray_address is None,
+            progress=ray_address is None, threads=1 if ray_address else None,
         )
         last = result.history[-1] if result.history else {}
         return {"out": str(result.out), "steps": result.steps, "f1": last.get("f1"),
@@ -200,7 +200,8 @@ def run_specialists(
         import ray
     except ImportError as exc:
         raise Rp1mError("--ray-address needs Ray: .venv/bin/pip install 'ray[default]'") from exc
-    ray.init(address=ray_address if ray_address != "local" else None, ignore_reinit_error=True)
+    ray.init(address=None if ray_address == "local" else ray_address, ignore_reinit_error=True,
+             include_dashboard=False if ray_address == "local" else None)
     remote = ray.remote(num_cpus=1)(one)
     refs = {song: remote.remote(song) for song in songs}
     results = {}

@@ -24,7 +24,10 @@ def test_none_actor_scores_the_share_of_silent_steps():
 def test_same_seed_same_scores_and_processes_agree():
     one = evaluate("random", [TWINKLE, SCALE], seed=3, workers=1, progress=False)
     two = evaluate("random", [TWINKLE, SCALE], seed=3, workers=2, progress=False)
-    assert [r.to_json() for r in one] == [r.to_json() for r in two]
+    def scores(results):
+        return [{k: v for k, v in r.to_json().items() if k != "cpu_seconds"} for r in results]
+
+    assert scores(one) == scores(two)
     other = evaluate("random", [TWINKLE], seed=4, workers=1, progress=False)
     assert other[0].metrics != one[0].metrics
 

@@ -78,3 +78,16 @@ def test_replay_next_observations_across_episodes_and_wraparound(tmp_path):
     other = ReplayBuffer(5, 1, 1)
     other.load(tmp_path / "r.safetensors")
     np.testing.assert_array_equal(other._next_obs(np.arange(5)), buf._next_obs(np.arange(5)))
+
+
+@pytest.mark.slow
+def test_specialists_fan_out_over_ray(tmp_path):
+    pytest.importorskip("ray")
+    from rp1m_bench.cli import run_specialists
+
+    songs = ["robopianist:TwinkleTwinkleRousseau#0", "robopianist:CMajorScaleTwoHands#0"]
+    results = run_specialists(songs, 40, tmp_path, overrides={**TINY, "warmup_steps": 20}, eval_every=40,
+                              wandb_mode="disabled", ray_address="local")
+    assert set(results) == set(songs)
+    for song, result in results.items():
+        assert result["steps"] == 40 and 0.0 <= result["f1"] <= 1.0, result

@@ -113,7 +113,7 @@ class DroQ:
             "critic_loss": float(critic_loss.detach()),
             "actor_loss": float(actor_loss.detach()),
             "temperature": float(alpha),
-            "entropy": float(-logp.mean()),
+            "entropy": float(-logp.detach().mean()),
         }
 
     # -- state for safetensors checkpoints ----------------------------------------------------

@@ -8,7 +8,6 @@ resumable state, written atomically), `history.json` (evaluations), `specialist.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import time
 from dataclasses import dataclass
@@ -95,9 +94,14 @@ def train_specialist(
     checkpoint_every: int = 10_000,
     wandb_mode: str = "offline",
     progress: bool = True,
+    threads: int | None = None,
 ) -> TrainResult:
-    """Trains (or resumes, when `out/checkpoint` exists) a specialist to `steps` env steps."""
-    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    """Trains (or resumes, when `out/checkpoint` exists) a specialist to `steps` env steps.
+
+    `threads` caps torch's threads (several specialists on one machine: 1 each).
+    """
+    if threads:
+        torch.set_num_threads(threads)
     config = config or DroQConfig.load()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
