@@ -19,6 +19,8 @@ from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS
 WRJ2, WRJ1, TX = 0, 1, 17
 FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J3, J0) / thumb
 FINGER_ABDUCT = {0: 2, 1: 5, 2: 8, 3: 11, 4: 14}
+WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
+LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 
 
 class OneStepRefiner:
@@ -59,7 +61,8 @@ class OneStepRefiner:
                 d[j3] -= 0.25
                 d[j0] -= 0.3
 
-        deltas += [wrist(0.08), wrist(-0.08), lateral(0.004), lateral(-0.004), both(deeper), both(lift_idle)]
+        deltas += [wrist(a) for a in WRIST_STEPS] + [lateral(a) for a in LATERAL_STEPS]
+        deltas += [both(deeper), both(lift_idle)]
         return deltas
 
     def _simulate(self, data: mujoco.MjData, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
