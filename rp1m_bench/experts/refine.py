@@ -20,6 +20,7 @@ WRJ2, WRJ1, TX = 0, 1, 17
 FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J3, J0) / thumb
 FINGER_ABDUCT = {0: 2, 1: 5, 2: 8, 3: 11, 4: 14}
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
+TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 
 
@@ -115,13 +116,16 @@ class OneStepRefiner:
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         best = [(-np.inf, None), (-np.inf, None)]
         candidates = self._candidates(pressing)
+        targeted_round = 0
         i = 0
         while i < len(candidates):
             delta = candidates[i]
             active, depth, tips = self._simulate(data, np.clip(u + delta, self.low, self.high))
-            if i == 0:  # after seeing the nominal outcome, add a correction aimed at its mistakes
-                targeted = self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
-                if targeted.any():
+            if i == 0 or (TARGETED_ROUNDS > 1 and i == len(candidates) - 1 and targeted_round < TARGETED_ROUNDS):
+                # after seeing an outcome, add a correction aimed at its mistakes
+                targeted = delta + self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
+                targeted_round += 1
+                if not np.array_equal(targeted, delta):
                     candidates.append(targeted)
             i += 1
             for hand, region in ((0, right_keys), (1, ~right_keys)):
