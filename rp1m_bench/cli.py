@@ -237,8 +237,8 @@ def _parse_override(text: str) -> tuple[str, object]:
 # -- demo -------------------------------------------------------------------------------------
 
 
-def run_demo(n_songs: int = 3, workers: int | None = None) -> dict:
-    """The README's main job at this stage: list the splits, score the random actor with floors."""
+def run_demo(n_songs: int = 3, workers: int | None = None, actor: str = "expert") -> dict:
+    """The README's main job at this stage: list the splits, score an actor beside the floors."""
     from rp1m_bench.music.splits import split_songs, subsets
 
     console = _console()
@@ -250,14 +250,14 @@ def run_demo(n_songs: int = 3, workers: int | None = None) -> dict:
     rows, _ = list_songs(song_ids=split_songs("id")[:n_songs])
     for row in rows:
         console.print(f"  {row['id']}: {row['duration_s']} s, {row['notes']} notes, keys {'–'.join(row['key_range'])}")
-    report = run_eval("random", song_ids=split_songs("id")[:n_songs], workers=workers)
+    report = run_eval(actor, song_ids=split_songs("id")[:n_songs], workers=workers)
     report["split"] = f"first {n_songs} in-distribution songs"
     print_report(report)
     return report
 
 
 def _cmd_demo(args) -> int:
-    report = run_demo(args.songs, args.workers)
+    report = run_demo(args.songs, args.workers, args.actor)
     _report_errors(report["errors"])
     return 1 if report["errors"] else 0
 
@@ -308,6 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
     p.add_argument("--songs", type=int, default=3)
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--actor", default="expert", help="the actor shown beside the none/random floors")
     p.set_defaults(func=_cmd_demo)
     return parser
 

@@ -1,7 +1,6 @@
 """The training-free expert: it plays, it is reproducible, it respects the embodiment."""
 
 import numpy as np
-import pytest
 
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.evaluation import evaluate_song, make_actor, rollout

@@ -76,7 +76,6 @@ class HandKinematics:
         upper: np.ndarray,
         weights: np.ndarray,
         u0: np.ndarray,
-        fixed: dict[int, float] | None = None,
         iterations: int = 8,
         damping: float = 1e-4,
         prior: dict[int, tuple[float, float]] | None = None,
@@ -84,26 +83,21 @@ class HandKinematics:
         """Returns (actuator targets, fingertip error (5, 3)) putting each fingertip in its box.
 
         Fingertip f should lie within [lower[f], upper[f]] (per coordinate; equal bounds for an
-        exact point). Damped least squares from u0, weighted per coordinate (5, 3); `fixed`
-        actuators keep the given values; `prior` {actuator: (value, weight)} pulls softly.
+        exact point). Damped least squares from u0, weighted per coordinate (5, 3); `prior`
+        {actuator: (value, weight)} pulls those actuators softly toward the values.
         """
         u = np.clip(u0.copy(), self.low, self.high)
-        fixed = fixed or {}
-        free = np.array([i for i in range(N_HAND_ACTUATORS) if i not in fixed])
-        for i, value in fixed.items():
-            u[i] = np.clip(value, self.low[i], self.high[i])
         w = np.asarray(weights, dtype=float).ravel()
-        pull = np.zeros(len(free))
-        anchor = np.zeros(len(free))
+        pull = np.zeros(N_HAND_ACTUATORS)
+        anchor = np.zeros(N_HAND_ACTUATORS)
         for i, (value, weight) in (prior or {}).items():
-            j = int(np.searchsorted(free, i))
-            pull[j], anchor[j] = weight, value
+            pull[i], anchor[i] = weight, value
         for _ in range(iterations):
             tips = self.fingertips(u)
             err = (np.clip(tips, lower, upper) - tips).ravel()
-            jac = self.jacobian()[:, free] * w[:, None]
+            jac = self.jacobian() * w[:, None]
             lhs = jac.T @ jac + np.diag(damping + pull)
-            step = np.linalg.solve(lhs, jac.T @ (err * w) + pull * (anchor - u[free]))
-            u[free] = np.clip(u[free] + step, self.low[free], self.high[free])
+            step = np.linalg.solve(lhs, jac.T @ (err * w) + pull * (anchor - u))
+            u = np.clip(u + step, self.low, self.high)
         tips = self.fingertips(u)
         return u, np.clip(tips, lower, upper) - tips

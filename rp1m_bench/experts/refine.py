@@ -18,7 +18,6 @@ from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS
 # Named offsets within one hand's 19 actuators (see scene.actuator_names).
 WRJ2, WRJ1, TX = 0, 1, 17
 FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J3, J0) / thumb
-FINGER_ABDUCT = {0: 2, 1: 5, 2: 8, 3: 11, 4: 14}
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
