@@ -74,3 +74,10 @@ def test_console_script_is_installed():
         capture_output=True, text=True, check=True,
     )
     assert json.loads(out.stdout)["songs"][0]["steps"] == 197
+
+
+def test_demo_runs_end_to_end(capsys):
+    code, out, _ = run(capsys, "demo", "--songs", "1", "--actor", "none", "--workers", "1")
+    assert code == 0
+    assert "train: 150 songs" in out and "ood: 20 songs" in out
+    assert "TwinkleTwinkleRousseau#0" in out and "none F1" in out and "random F1" in out
