@@ -88,6 +88,7 @@ class PlannedExpert:
         if self.noise > 0:
             span = self.tracker.high - self.tracker.low
             u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)
+        self.tracker.applied(u)
         return np.append(u, float(env.song.sustain[min(t, end)]))
 
     # -- internals ---------------------------------------------------------------------------

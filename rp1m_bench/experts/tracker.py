@@ -92,9 +92,14 @@ class ServoTracker:
             self._gain0[i] = max(g[0, 0], 1e-3)
             predicted[i] = free[0]
         u = np.clip(u, self.low, self.high)
-        # where this step should end if the model (with the disturbance) is right
-        self._predicted = predicted + self._gain0 * (u + self._disturbance)
+        self._free0 = predicted
+        self.applied(u)
         return u
+
+    def applied(self, u: np.ndarray) -> None:
+        """Records the controls actually sent (after any later correction) for the observer."""
+        # where this step should end if the model (with the disturbance) is right
+        self._predicted = self._free0 + self._gain0 * (u + self._disturbance)
 
 
 _DISCRETE_CACHE: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
