@@ -43,22 +43,13 @@ class _Scale:
         return self.low + (np.clip(a, -1, 1) + 1) * 0.5 * (self.high - self.low)
 
 
-class SpecialistActor:
-    """A trained specialist's actor as an evaluation/collection actor (deterministic)."""
+class GreedyActor:
+    """A DroQ agent's deterministic actor as an evaluation/collection actor."""
 
     name = "specialist"
 
-    def __init__(self, path: str | Path) -> None:
-        path = Path(path)
-        meta_path = path / "specialist.json" if path.is_dir() else path.with_suffix(".json")
-        weights = meta_path.with_suffix(".safetensors")
-        if not meta_path.is_file() or not weights.is_file():
-            raise Rp1mError(f"{path}: no specialist.json + specialist.safetensors there; train one first")
-        self.meta = json.loads(meta_path.read_text())
-        config = DroQConfig(**self.meta["config"])
-        self.agent = DroQ(self.meta["obs_dim"], self.meta["act_dim"], config)
-        self.agent.actor.load_state_dict(load_file(str(weights)))
-        self.agent.actor.eval()
+    def __init__(self, agent: DroQ) -> None:
+        self.agent = agent
 
     def reset(self, env, seed: int) -> None:
         self._scale = _Scale(env)
@@ -67,19 +58,26 @@ class SpecialistActor:
         return self._scale.to_env(self.agent.act(observation, deterministic=True))
 
 
+class SpecialistActor(GreedyActor):
+    """A trained specialist loaded from the folder `train_specialist` wrote."""
+
+    def __init__(self, path: str | Path) -> None:
+        path = Path(path)
+        meta_path = path / "specialist.json" if path.is_dir() else path.with_suffix(".json")
+        weights = meta_path.with_suffix(".safetensors")
+        if not meta_path.is_file() or not weights.is_file():
+            raise Rp1mError(f"{path}: no specialist.json + specialist.safetensors there; train one first")
+        self.meta = json.loads(meta_path.read_text())
+        agent = DroQ(self.meta["obs_dim"], self.meta["act_dim"], DroQConfig(**self.meta["config"]))
+        agent.actor.load_state_dict(load_file(str(weights)))
+        agent.actor.eval()
+        super().__init__(agent)
+
+
 def _evaluate(env: PianoEnv, agent: DroQ, seed: int) -> dict:
     from rp1m_bench.evaluation import rollout
 
-    class _Greedy:
-        name = "specialist"
-
-        def reset(self, env, seed):
-            self.scale = _Scale(env)
-
-        def act(self, obs):
-            return self.scale.to_env(agent.act(obs, deterministic=True))
-
-    episode = rollout(env, _Greedy(), seed)
+    episode = rollout(env, GreedyActor(agent), seed)
     return {**episode.metrics(), "return": float(episode.rewards.sum())}
 
 
@@ -120,11 +118,12 @@ def train_specialist(
         state = json.loads((ckpt / "state.json").read_text())
         if state["song"] != song or state["fingering_reward"] != fingering_reward:
             raise Rp1mError(f"{out}: holds a run of {state['song']} ({state['fingering_reward']}); use another --out")
-        agent.load_tensors(load_file(str(ckpt / "agent.safetensors")))
+        tensors = load_file(str(ckpt / "agent.safetensors"))
+        agent.load_tensors(tensors)
         buffer.load(ckpt / "replay.safetensors")
         rng.bit_generator.state = state["rng"]
         buffer.rng.bit_generator.state = state["buffer_rng"]
-        torch.set_rng_state(load_file(str(ckpt / "agent.safetensors"))["torch_rng"])
+        torch.set_rng_state(tensors["torch_rng"])
     run = _wandb(wandb_mode, out, song, config, fingering_reward)
     step = state["step"]
     ts = env.reset(seed=int(rng.integers(2**31)))
