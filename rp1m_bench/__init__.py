@@ -10,6 +10,22 @@ warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is mis
 warnings.filterwarnings("ignore", message="Couldn't find ffmpeg or avconv")
 
 
+def _quiet_fluidsynth() -> None:
+    # pyfluidsynth prints "'fluidsynth' was found at ..." to *stdout* on import whenever $CI is set,
+    # which would corrupt `--json` output. Import it once here with stdout sent to stderr.
+    import contextlib
+    import sys
+
+    with contextlib.redirect_stdout(sys.stderr):
+        try:
+            import fluidsynth  # noqa: F401
+        except Exception:  # audio is optional for simulation; robopianist reports it when used
+            pass
+
+
+_quiet_fluidsynth()
+
+
 def _register_gymnasium() -> None:
     # Registered lazily by entry-point string, so importing rp1m_bench stays light.
     try:

@@ -1,6 +1,7 @@
 """The command line: JSON outputs users script against, and one clear error per bad input."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -68,10 +69,11 @@ def test_bad_input_exits_non_zero_with_one_message(capsys, argv, message):
 
 
 def test_console_script_is_installed():
+    # CI=1: pyfluidsynth prints to stdout on import under CI; --json output must stay parseable.
     script = Path(sys.executable).parent / "rp1m-bench"
     out = subprocess.run(
         [str(script), "songs", "--songs", "robopianist:TwinkleTwinkleRousseau#0", "--json"],
-        capture_output=True, text=True, check=True,
+        capture_output=True, text=True, check=True, env={**os.environ, "CI": "1"},
     )
     assert json.loads(out.stdout)["songs"][0]["steps"] == 197
 
