@@ -188,7 +188,7 @@ def evaluate(
     """Returns per-song results (in the order of `song_ids`), spread over worker processes."""
     workers = min(workers or os.cpu_count() or 1, len(song_ids))
     results: dict[str, SongResult] = {}
-    with _progress(progress, f"{actor_spec}", len(song_ids)) as advance:
+    with _progress(progress, f"eval {actor_spec}", len(song_ids)) as advance:
         if workers <= 1:
             for song_id in song_ids:
                 results[song_id] = evaluate_song(actor_spec, song_id, seed, config, midi_dir)
@@ -225,7 +225,7 @@ class _progress:
             TimeElapsedColumn(), console=Console(stderr=True),
         )
         self._bar.__enter__()
-        task = self._bar.add_task(f"eval {self.label}", total=self.total)
+        task = self._bar.add_task(self.label, total=self.total)
         return lambda: self._bar.advance(task)
 
     def __exit__(self, *exc) -> None:

@@ -1,0 +1,251 @@
+"""`rp1m-bench collect`: expert rollouts of many songs into one LeRobotDataset, resumable.
+
+Each song is collected by one worker into its own shard (a complete LeRobotDataset under
+`<root>.shards/`), written in a temporary folder and renamed into place once finalized, so a shard
+either exists whole or not at all. Finished shards are merged with lerobot's `aggregate_datasets`
+into a temporary folder that replaces the dataset in one rename. A run killed at any point loses
+only the songs in flight; the same command again skips the finished shards and completes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+import traceback
+import uuid
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from rp1m_bench.dataset import features as F
+from rp1m_bench.errors import Rp1mError
+
+DEFAULT_EXPERT = "expert:noise=0.01"
+COLLECTION_FILE = "meta/rp1m_collection.json"
+SONGS_FILE = "meta/rp1m_songs.json"
+_SHARD_MARK = "rp1m_shard.json"
+
+
+def default_root(repo_id: str = F.REPO_ID) -> Path:
+    """Returns where `LeRobotDataset(repo_id)` looks: `$HF_LEROBOT_HOME/<repo_id>`."""
+    from lerobot.utils.constants import HF_LEROBOT_HOME
+
+    return Path(HF_LEROBOT_HOME) / repo_id
+
+
+def resolve_songs(spec: list[str] | None) -> list[str]:
+    """Returns the song ids of `--songs`: a nested subset size, `all` (the whole pool), or ids."""
+    from rp1m_bench.music.splits import split_songs, subsets
+
+    spec = spec or [str(subsets()[0])]
+    if len(spec) == 1 and spec[0].isdigit():
+        return split_songs("train", int(spec[0]))
+    if spec == ["all"]:
+        return split_songs("train")
+    return list(dict.fromkeys(spec))
+
+
+@dataclass
+class Request:
+    """What a collection run was asked for; a dataset is complete when it holds exactly this."""
+
+    songs: list[str]
+    rollouts: int
+    expert: str
+    seed: int
+
+    def shard_name(self, song_id: str) -> str:
+        key = json.dumps([song_id, self.rollouts, self.expert, self.seed])
+        safe = "".join(c if c.isalnum() else "_" for c in song_id)[:80]
+        return f"{safe}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
+
+
+@dataclass
+class CollectResult:
+    root: Path
+    episodes: int = 0
+    frames: int = 0
+    collected: list[str] = field(default_factory=list)  # songs rolled out in this run
+    reused: list[str] = field(default_factory=list)  # songs whose shard an earlier run finished
+    errors: dict[str, str] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def to_json(self) -> dict:
+        out = asdict(self)
+        out["root"] = str(self.root)
+        return out
+
+
+def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str,
+                 midi_dir: str | None = None) -> dict:
+    """Rolls the expert out `rollouts` times on one song into the shard dataset `shard`.
+
+    Runs in a worker. The shard appears only when complete (written under a temporary name).
+    """
+    from rp1m_bench.dataset.writer import create_writer
+    from rp1m_bench.env import EnvConfig, PianoEnv
+    from rp1m_bench.evaluation.actors import make_actor
+    from rp1m_bench.evaluation.evaluator import rollout, song_seed
+    from rp1m_bench.music import load_song
+
+    final = Path(shard)
+    if (final / _SHARD_MARK).exists():
+        return json.loads((final / _SHARD_MARK).read_text())
+    song = load_song(song_id, midi_dir=Path(midi_dir) if midi_dir else None)
+    env = PianoEnv(song, EnvConfig())
+    actor = make_actor(expert)
+    tmp = final.parent / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
+    writer = create_writer(tmp)
+    episodes = []
+    start = time.process_time()
+    for k in range(rollouts):
+        episode_seed = song_seed(seed, f"{song_id}/{k}")
+        episode = rollout(env, actor, episode_seed, keep_observations=True)
+        m = episode.metrics()
+        meta = {
+            "rp1m/song_id": song_id, "rp1m/piece": song.piece, "rp1m/chunk": song.chunk,
+            "rp1m/expert": expert, "rp1m/seed": episode_seed,
+            "rp1m/precision": m["precision"], "rp1m/recall": m["recall"], "rp1m/f1": m["f1"],
+            "rp1m/sustain_f1": m["sustain_f1"], "rp1m/onset_f1": m["onset_f1"],
+        }
+        arrays = F.episode_arrays(episode.observations, episode.actions.astype("float32"),
+                                  episode.fingering, episode.rewards)
+        writer.write_episode(arrays, task=song_id, metadata=meta)
+        episodes.append({k.removeprefix("rp1m/"): v for k, v in meta.items()})
+    writer.finalize()
+    mark = {"song": song_id, "frames": song.n_steps * rollouts, "episodes": episodes,
+            "cpu_seconds": round(time.process_time() - start, 2)}
+    (tmp / _SHARD_MARK).write_text(json.dumps(mark, indent=1))
+    if final.exists():  # a partial leftover of a killed run with the same name cannot exist, but be safe
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return mark
+
+
+def _collect_song_safely(*args) -> dict:
+    try:
+        return collect_song(*args)
+    except Rp1mError as exc:
+        return {"error": str(exc)}
+    except Exception as exc:  # one bad song must not end the run
+        return {"error": f"{args[0]}: {traceback.format_exception_only(type(exc), exc)[-1].strip()}"}
+
+
+def _prepare_root(root: Path) -> None:
+    """Clears what a previous run or a failed Hub lookup left at `root`, or refuses a foreign folder."""
+    old = root.with_name(root.name + ".old")
+    if old.exists() and not root.exists():  # killed between the two renames of a merge
+        os.replace(old, root)
+    elif old.exists():
+        shutil.rmtree(old)
+    if not root.exists():
+        return
+    if not any(root.iterdir()):  # LeRobotDataset("rp1m") leaves an empty folder after a failed Hub call
+        root.rmdir()
+        return
+    if not (root / COLLECTION_FILE).exists():
+        raise Rp1mError(
+            f"{root} exists and was not made by `rp1m-bench collect`; move it away or pass --root DIR"
+        )
+
+
+def _is_complete(root: Path, request: Request) -> bool:
+    try:
+        info = json.loads((root / COLLECTION_FILE).read_text())
+    except (OSError, ValueError):
+        return False
+    return info.get("request") == asdict(request) and not info.get("errors")
+
+
+def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks: list[dict],
+           errors: dict[str, str]) -> None:
+    from lerobot.datasets.aggregate import aggregate_datasets
+
+    tmp = root.with_name(f".{root.name}.merging-{uuid.uuid4().hex[:8]}")
+    aggregate_datasets(repo_ids=[repo_id] * len(shards), aggr_repo_id=repo_id, roots=shards,
+                       aggr_root=tmp)
+    info = {
+        "request": asdict(request), "errors": errors,
+        "episodes": sum(len(m["episodes"]) for m in marks), "frames": sum(m["frames"] for m in marks),
+        "settings": {"control_timestep": 0.05, "physics_timestep": 0.005, "stretch": 1.25,
+                     "lookahead": F.LOOKAHEAD, "chunk_steps": 550, "gravity_compensation": True},
+    }
+    (tmp / COLLECTION_FILE).write_text(json.dumps(info, indent=1))
+    (tmp / SONGS_FILE).write_text(json.dumps(song_summary(marks), indent=1))
+    if root.exists():
+        os.replace(root, root.with_name(root.name + ".old"))
+    os.replace(tmp, root)
+    shutil.rmtree(root.with_name(root.name + ".old"), ignore_errors=True)
+
+
+def song_summary(marks: list[dict]) -> dict[str, dict]:
+    """Returns per-song F1 statistics of the episodes (mean, min, max, count), by song id."""
+    import numpy as np
+
+    out = {}
+    for mark in marks:
+        f1 = np.array([e["f1"] for e in mark["episodes"]])
+        first = mark["episodes"][0]
+        out[mark["song"]] = {
+            "piece": first["piece"], "chunk": first["chunk"], "episodes": len(f1),
+            "frames": mark["frames"], "f1_mean": float(f1.mean()), "f1_min": float(f1.min()),
+            "f1_max": float(f1.max()),
+            "sustain_f1_mean": float(np.mean([e["sustain_f1"] for e in mark["episodes"]])),
+        }
+    return out
+
+
+def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
+            root: Path | None = None, repo_id: str = F.REPO_ID, seed: int = 0,
+            workers: int | None = None, ray_address: str | None = None,
+            midi_dir: Path | None = None, progress: bool = True) -> CollectResult:
+    """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably."""
+    from rp1m_bench.evaluation.actors import make_actor
+    from rp1m_bench.evaluation.evaluator import _progress
+    from rp1m_bench.parallel import fan_out
+
+    if rollouts < 1:
+        raise Rp1mError(f"--rollouts must be at least 1, got {rollouts}")
+    if not songs:
+        raise Rp1mError("no songs to collect")
+    make_actor(expert)  # a bad expert spec fails here, once, not in every worker
+    started = time.perf_counter()
+    root = Path(root) if root else default_root(repo_id)
+    request = Request(list(songs), rollouts, expert, seed)
+    result = CollectResult(root)
+    _prepare_root(root)
+    if _is_complete(root, request):
+        info = json.loads((root / COLLECTION_FILE).read_text())
+        result.episodes, result.frames, result.reused = info["episodes"], info["frames"], list(songs)
+        return result
+    shards_root = root.with_name(root.name + ".shards")
+    shards_root.mkdir(parents=True, exist_ok=True)
+    for leftover in shards_root.glob(".tmp-*"):  # songs that were in flight when a run was killed
+        shutil.rmtree(leftover, ignore_errors=True)
+    shard = {s: shards_root / request.shard_name(s) for s in songs}
+    marks: dict[str, dict] = {}
+    for s in songs:
+        if (shard[s] / _SHARD_MARK).exists():
+            marks[s] = json.loads((shard[s] / _SHARD_MARK).read_text())
+            result.reused.append(s)
+    tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None)
+             for s in songs if s not in marks}
+    with _progress(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
+        for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address):
+            if isinstance(out, Exception):
+                out = {"error": f"{song}: {out}"}
+            if "error" in out:
+                result.errors[song] = out["error"]
+            else:
+                marks[song] = out
+                result.collected.append(song)
+            advance()
+    done = [s for s in songs if s in marks]
+    if done:
+        _merge([shard[s] for s in done], root, repo_id, request, [marks[s] for s in done], result.errors)
+    result.episodes = sum(len(marks[s]["episodes"]) for s in done)
+    result.frames = sum(marks[s]["frames"] for s in done)
+    result.seconds = time.perf_counter() - started
+    return result

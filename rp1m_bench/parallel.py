@@ -1,0 +1,62 @@
+"""One way to fan tasks out: local worker processes by default, Ray tasks with `ray_address`."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Callable, Iterator
+
+from rp1m_bench.errors import Rp1mError
+
+
+def init_ray(address: str):
+    """Connects to Ray (`auto`, an address, or `local` for a fresh local instance) and returns it."""
+    try:
+        import ray
+    except ImportError as exc:
+        raise Rp1mError("--ray-address needs Ray: .venv/bin/pip install 'ray[default]'") from exc
+    local = address == "local"
+    ray.init(address=None if local else address, ignore_reinit_error=True,
+             include_dashboard=False if local else None, log_to_driver=False)
+    return ray
+
+
+def fan_out(fn: Callable, tasks: dict[str, tuple], workers: int | None = None,
+            ray_address: str | None = None) -> Iterator[tuple[str, object]]:
+    """Yields (key, fn(*args)) as each task finishes; a task that raises yields its exception.
+
+    `fn` must be importable by name (it runs in other processes). Local workers get one BLAS thread
+    each, since the workers already fill the cores.
+    """
+    if not tasks:
+        return
+    if ray_address:
+        ray = init_ray(ray_address)
+        remote = ray.remote(num_cpus=1)(fn)
+        refs = {remote.remote(*args): key for key, args in tasks.items()}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            try:
+                yield refs[done[0]], ray.get(done[0])
+            except Exception as exc:  # one failed task does not stop the others
+                yield refs[done[0]], exc
+        return
+    workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
+    if workers == 1:
+        for key, args in tasks.items():
+            try:
+                yield key, fn(*args)
+            except Exception as exc:
+                yield key, exc
+        return
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(fn, *args): key for key, args in tasks.items()}
+        for future in as_completed(futures):
+            try:
+                yield futures[future], future.result()
+            except Exception as exc:
+                yield futures[future], exc
