@@ -234,6 +234,81 @@ def _parse_override(text: str) -> tuple[str, object]:
     return key, yaml.safe_load(value)
 
 
+# -- dataset ----------------------------------------------------------------------------------
+
+
+def _cmd_collect(args) -> int:
+    from rp1m_bench.dataset import collect, resolve_songs
+
+    songs = resolve_songs(args.songs)
+    result = collect(
+        songs, args.rollouts, args.expert, args.root, args.repo_id, args.seed, args.workers,
+        args.ray_address, args.midi_dir, progress=not args.json,
+    )
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2))
+    else:
+        console = _console()
+        console.print(
+            f"[bold]{result.root}[/bold]: {result.episodes} episodes, {result.frames:,} frames from "
+            f"{len(songs) - len(result.errors)} songs ({len(result.collected)} collected now, "
+            f"{len(result.reused)} reused) in {result.seconds:.0f} s"
+        )
+        if result.episodes:
+            from rp1m_bench.dataset import song_summary
+
+            summary = song_summary(result.root, args.repo_id)
+            f1 = [s["f1_mean"] for s in summary.values()]
+            console.print(f"song F1: mean {sum(f1) / len(f1):.3f}, min {min(f1):.3f}, max {max(f1):.3f}")
+    _report_errors(result.errors)
+    return 1 if result.errors else 0
+
+
+def _cmd_dataset(args) -> int:
+    from rp1m_bench.dataset import collection_info, episodes_table, open_dataset
+
+    if args.dataset_command == "info":
+        ds = open_dataset(args.root, args.repo_id)
+        table = episodes_table(args.root, args.repo_id)
+        print(json.dumps({
+            "root": str(ds.root), "episodes": ds.num_episodes, "frames": ds.num_frames,
+            "songs": int(table["song_id"].nunique()), "f1_mean": float(table["f1"].mean()),
+            "collection": collection_info(args.root, args.repo_id),
+        }, indent=2))
+    elif args.dataset_command == "card":
+        from rp1m_bench.dataset.card import write_card
+
+        for path in write_card(args.root, args.repo_id, args.out):
+            print(path)
+    elif args.dataset_command == "stats":
+        from rp1m_bench.dataset.stats import dataset_statistics, plot_statistics
+
+        for path in plot_statistics(dataset_statistics(args.root, args.repo_id), args.out):
+            print(path)
+    elif args.dataset_command == "push":
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+        from rp1m_bench.dataset import dataset_root
+        from rp1m_bench.dataset.card import CITATION, card_text, write_card
+
+        root = dataset_root(args.root, args.repo_id)
+        write_card(root, args.repo_id)
+        ds = LeRobotDataset(args.hub_id, root=root)
+        ds.push_to_hub(tags=["rp1m", "piano"], license="other", private=args.private,
+                       dataset_description=card_text(root, args.repo_id), citation_bibtex=CITATION)
+        print(f"pushed {root} to https://huggingface.co/datasets/{args.hub_id}")
+    return 0
+
+
+def _cmd_convert(args) -> int:
+    from rp1m_bench.dataset.convert import convert_zarr
+
+    result = convert_zarr(args.zarr, args.root, args.repo_id, progress=not args.json)
+    print(json.dumps(result, indent=2))
+    _report_errors(result["errors"])
+    return 1 if result["errors"] else 0
+
+
 # -- demo -------------------------------------------------------------------------------------
 
 
@@ -305,6 +380,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
     p.set_defaults(func=_cmd_specialist)
 
+    p = sub.add_parser("collect", help="roll an expert out on songs into the RP1M LeRobotDataset")
+    p.add_argument("--songs", nargs="+", default=["12"],
+                   help="a nested subset size (12 25 50 100 150), 'all', or song ids (default 12)")
+    p.add_argument("--rollouts", type=int, default=2, help="episodes per song (different seeds)")
+    p.add_argument("--expert", default=None, help="actor spec (default expert:noise=0.01; or specialist:DIR)")
+    p.add_argument("--root", type=Path, default=None, help="dataset folder (default $HF_LEROBOT_HOME/rp1m)")
+    p.add_argument("--repo-id", default="rp1m")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
+    p.add_argument("--midi-dir", type=Path, default=None)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_collect)
+
+    p = sub.add_parser("dataset", help="inspect, describe and publish the dataset")
+    ds = p.add_subparsers(dest="dataset_command", required=True)
+    for name, text in (("info", "counts and the collection request"), ("card", "write the dataset card"),
+                       ("stats", "draw the paper's Figure 4 from the data"), ("push", "upload to the Hub")):
+        q = ds.add_parser(name, help=text)
+        q.add_argument("--root", type=Path, default=None)
+        q.add_argument("--repo-id", default="rp1m")
+        if name == "card":
+            q.add_argument("--out", type=Path, default=None, help="also write the card here")
+        if name == "stats":
+            q.add_argument("--out", type=Path, default=Path("dataset_cards/rp1m/figures"))
+        if name == "push":
+            q.add_argument("--hub-id", required=True, help="USER/NAME on the Hub")
+            q.add_argument("--private", action="store_true")
+        q.set_defaults(func=_cmd_dataset)
+
+    p = sub.add_parser("convert", help="convert the RP1M authors' zarr layout into the LeRobot features")
+    p.add_argument("--zarr", type=Path, required=True)
+    p.add_argument("--root", type=Path, default=None)
+    p.add_argument("--repo-id", default="rp1m")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_convert)
+
     p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
     p.add_argument("--songs", type=int, default=3)
     p.add_argument("--workers", type=int, default=None)
@@ -319,6 +431,10 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "split", "x") is None:
         args.split = args.default_split
+    if getattr(args, "expert", "x") is None:
+        from rp1m_bench.dataset.collect import DEFAULT_EXPERT
+
+        args.expert = DEFAULT_EXPERT
     try:
         return args.func(args)
     except (Rp1mError, ValueError) as exc:

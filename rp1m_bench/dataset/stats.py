@@ -1,0 +1,85 @@
+"""`rp1m-bench dataset stats`: the paper's Figure 4 from the data (pressed keys, active keys, F1)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from rp1m_bench.dataset import features as F
+from rp1m_bench.dataset.load import dataset_root, episodes_table, open_dataset
+
+BLACK = np.array([(k + 9) % 12 in (1, 3, 6, 8, 10) for k in range(88)])  # key 0 is A0
+
+
+def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
+    """Returns per-key press counts, active keys per song and episode F1, read from the frames.
+
+    A press is a key onset the expert played: the key's state crosses into RoboPianist's pressed
+    band (within 0.5° of the bottom) between two frames of an episode.
+    """
+    from rp1m_bench.dataset.convert import _key_down_fraction
+    from rp1m_bench.dataset.frames import read_columns
+
+    root = dataset_root(root, repo_id)
+    dataset = open_dataset(root, repo_id)
+    cols = read_columns(dataset, ["observation.environment_state", "episode_index", "task_index"])
+    keys = cols["observation.environment_state"][:, :88] >= _key_down_fraction()
+    episode = np.asarray(cols["episode_index"])
+    same = np.r_[False, episode[1:] == episode[:-1]]
+    onsets = keys & ~np.r_[np.zeros((1, 88), bool), keys[:-1]] & same[:, None]
+    presses = onsets.sum(axis=0)
+    tasks = dataset.meta.tasks
+    task_names = {int(i): str(t) for t, i in zip(tasks.index, tasks["task_index"])}
+    task = np.asarray(cols["task_index"])
+    active = {task_names[t]: int(keys[task == t].any(axis=0).sum()) for t in np.unique(task)}
+    table = episodes_table(root, repo_id)
+    total = int(presses.sum())
+    return {
+        "presses_per_key": presses.tolist(),
+        "total_presses": total,
+        "black_key_share": float(presses[BLACK].sum() / total) if total else 0.0,
+        "white_key_share": float(presses[~BLACK].sum() / total) if total else 0.0,
+        "active_keys_per_song": active,
+        "episode_f1": [float(x) for x in table["f1"]],
+        "episodes": len(table), "frames": int(len(episode)),
+    }
+
+
+def plot_statistics(stats: dict, out: Path) -> list[Path]:
+    """Draws the three panels of the paper's Figure 4 as PNGs in `out`; returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    presses = np.array(stats["presses_per_key"])
+    fig, ax = plt.subplots(figsize=(10, 3))
+    ax.bar(np.flatnonzero(~BLACK), presses[~BLACK], color="#d9d9d9", edgecolor="#555", linewidth=0.3,
+           label=f"white keys ({stats['white_key_share']:.0%})")
+    ax.bar(np.flatnonzero(BLACK), presses[BLACK], color="#222", label=f"black keys ({stats['black_key_share']:.0%})")
+    ax.set(xlabel="key (0 = A0, 87 = C8)", ylabel="presses", title=f"Pressed keys ({stats['total_presses']:,} presses)")
+    ax.legend(frameon=False)
+    paths.append(out / "pressed_keys.png")
+    fig.tight_layout()
+    fig.savefig(paths[-1], dpi=120)
+    plt.close(fig)
+    for name, values, xlabel, title, bins in (
+        ("active_keys.png", list(stats["active_keys_per_song"].values()), "distinct keys pressed per song",
+         f"Active keys per song ({len(stats['active_keys_per_song'])} songs)", 20),
+        ("episode_f1.png", stats["episode_f1"], "episode F1", f"Episode F1 ({stats['episodes']} episodes)",
+         np.linspace(0, 1, 21)),
+    ):
+        fig, ax = plt.subplots(figsize=(5, 3))
+        ax.hist(values, bins=bins, color="#4c72b0", edgecolor="white")
+        ax.set(xlabel=xlabel, ylabel="count", title=title)
+        paths.append(out / name)
+        fig.tight_layout()
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+    (out / "stats.json").write_text(json.dumps(stats, indent=1))
+    return [*paths, out / "stats.json"]
