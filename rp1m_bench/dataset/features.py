@@ -38,10 +38,12 @@ EPISODE_COLUMNS = (
 def _hand_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
     from rp1m_bench.env import build_scene
 
+    def short(name: str) -> str:  # "lh_shadow_hand/forearm_tx" -> "lh_forearm_tx"
+        hand, _, leaf = name.partition("_shadow_hand/")
+        return leaf if leaf.startswith(f"{hand}_") else f"{hand}_{leaf}"
+
     scene = build_scene()
-    joints = tuple(name.split("/")[-1] for name in scene.joint_names)
-    actuators = tuple(name.split("/")[-1] for name in scene.actuator_names)
-    return joints, actuators
+    return tuple(map(short, scene.joint_names)), tuple(map(short, scene.actuator_names))
 
 
 def state_names() -> list[str]:

@@ -1,0 +1,202 @@
+"""Collection into the RP1M LeRobotDataset: loading offline, metadata, resume after kill -9, errors."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import write_midi
+from rp1m_bench.dataset import (
+    DatasetMissing, collect, episodes_above, episodes_table, open_dataset, song_summary, to_observation,
+)
+from rp1m_bench.dataset.frames import FrameStore, Horizons
+from rp1m_bench.errors import Rp1mError
+
+CLI = [str(Path(sys.executable).parent / "rp1m-bench")]
+
+
+@pytest.fixture(scope="module")
+def songs_dir(tmp_path_factory) -> Path:
+    """Four short melodies (7.5 s, 149 steps each), so that the expert plays them in seconds."""
+    root = tmp_path_factory.mktemp("midi")
+    melody = [0, 2, 4, 5, 7, 5, 4, 2]
+    for i in range(4):
+        notes = [(60 + i + melody[k % 8], 0.5 * k, 0.5 * k + 0.45) for k in range(12)]
+        write_midi(root / f"piece{i}.mid", notes)
+    return root
+
+
+SONGS = [f"midi:piece{i}#0" for i in range(4)]
+
+
+@pytest.fixture(scope="module")
+def dataset_root(songs_dir, tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("lerobot") / "rp1m"
+    result = collect(SONGS[:2], rollouts=2, root=root, workers=1, midi_dir=songs_dir, progress=False)
+    assert not result.errors
+    return root
+
+
+def test_collection_is_a_lerobot_dataset_with_rp1m_metadata(dataset_root):
+    ds = open_dataset(dataset_root)
+    table = episodes_table(dataset_root)
+    assert ds.num_episodes == 4 == len(table)
+    assert ds.num_frames == int(table["length"].sum())
+    assert list(table["song_id"]) == [SONGS[0], SONGS[0], SONGS[1], SONGS[1]]
+    assert set(ds.meta.tasks.index) == set(SONGS[:2])  # tasks index songs
+    assert table["f1"].between(0, 1).all() and table["f1"].gt(0.3).all()  # "none" scores ~0.05 here  # the expert really plays
+    assert table["seed"].nunique() == 4 and set(table["expert"]) == {"expert:noise=0.01"}
+    frame = ds[0]
+    assert frame["observation.state"].shape == (76,) and frame["observation.environment_state"].shape == (1068,)
+    assert frame["action"].shape == (39,) and frame["fingering"].shape == (10,)
+    assert ds.meta.features["action"]["names"][-1] == "sustain"
+    summary = song_summary(dataset_root)
+    assert summary[SONGS[0]]["episodes"] == 2
+    assert summary[SONGS[0]]["f1_mean"] == pytest.approx(table["f1"][:2].mean())
+    best = episodes_above(float(table["f1"].max()), dataset_root)
+    assert best == [int(table["episode_index"][table["f1"].idxmax()])]
+
+
+def test_frames_replay_in_the_environment(dataset_root, songs_dir):
+    """The stored actions, replayed from the stored seed, give the stored observations and keys.
+
+    Actions are stored as float32 (lerobot's convention), so the replay differs from the float64
+    original by rounding that the contact dynamics carry along: close, not bit-equal.
+    """
+    from rp1m_bench.env import EnvConfig, PianoEnv
+    from rp1m_bench.music import load_song
+
+    ds = open_dataset(dataset_root)
+    table = episodes_table(dataset_root)
+    env = PianoEnv(load_song(SONGS[1], midi_dir=songs_dir), EnvConfig())
+    ep = int(table["episode_index"][2])
+    start = int(ds.meta.episodes[ep]["dataset_from_index"])
+    ts = env.reset(seed=int(table["seed"][2]))
+    steps = int(table["length"][2])
+    worst, same_keys, pressed_any = 0.0, 0, 0
+    for t in range(steps):
+        frame = ds[start + t]
+        obs = to_observation(frame["observation.state"].numpy(), frame["observation.environment_state"].numpy())
+        if t == 0:
+            np.testing.assert_array_equal(obs, ts.observation.astype(np.float32))  # the same reset
+        worst = max(worst, float(np.abs(obs - ts.observation).max()))
+        same_keys += np.array_equal(obs[979:1067] > 0.5, ts.observation[979:1067] > 0.5)
+        ts = env.step(frame["action"].numpy().astype(np.float64))
+        pressed_any += env.key_activation.any()
+    assert pressed_any > 0 and same_keys >= 0.95 * steps and worst < 1e-2, (worst, same_keys, steps)
+
+
+def test_frame_store_matches_lerobot_windows(dataset_root):
+    horizons = Horizons(obs=2, pred=4)
+    ds = open_dataset(dataset_root, delta_timestamps=horizons.delta_timestamps(20))
+    store = FrameStore(ds, horizons)
+    assert len(store) == ds.num_frames
+    ends = [int(e["dataset_to_index"]) for e in ds.meta.episodes]
+    for i in {0, 1, ends[0] - 2, ends[0] - 1, ends[0], ends[1] - 1, len(ds) - 1}:
+        want, got = ds[i], store.batch([i])
+        for key in ("observation.state", "observation.environment_state", "action"):
+            torch.testing.assert_close(got[key][0], want[key].float(), rtol=0, atol=0)
+            torch.testing.assert_close(got[f"{key}_is_pad"][0], want[f"{key}_is_pad"].bool())
+
+
+def test_collect_again_reuses_and_extends(dataset_root, songs_dir):
+    again = collect(SONGS[:2], rollouts=2, root=dataset_root, workers=1, midi_dir=songs_dir, progress=False)
+    assert again.collected == [] and again.episodes == 4
+    more = collect(SONGS[:3], rollouts=2, root=dataset_root, workers=1, midi_dir=songs_dir, progress=False)
+    assert more.collected == [SONGS[2]] and sorted(more.reused) == sorted(SONGS[:2])
+    assert open_dataset(dataset_root).num_episodes == 6
+
+
+def test_bad_song_fails_alone(tmp_path, songs_dir):
+    (songs_dir / "broken.mid").write_bytes(b"MThd not really")
+    result = collect([SONGS[3], "midi:broken#0"], rollouts=1, expert="none", root=tmp_path / "rp1m",
+                     workers=1, midi_dir=songs_dir, progress=False)
+    assert list(result.errors) == ["midi:broken#0"] and "broken" in result.errors["midi:broken#0"]
+    assert result.episodes == 1 and open_dataset(tmp_path / "rp1m").num_episodes == 1
+
+
+def test_bad_requests_raise_one_clear_error(tmp_path, songs_dir):
+    with pytest.raises(Rp1mError, match="rollouts"):
+        collect(SONGS[:1], rollouts=0, root=tmp_path / "a")
+    with pytest.raises(Rp1mError, match="unknown actor|expert"):
+        collect(SONGS[:1], expert="nope", root=tmp_path / "a")
+    foreign = tmp_path / "foreign"
+    (foreign / "data").mkdir(parents=True)
+    with pytest.raises(Rp1mError, match="not made by `rp1m-bench collect`"):
+        collect(SONGS[:1], root=foreign, midi_dir=songs_dir)
+    with pytest.raises(DatasetMissing, match="rp1m-bench collect"):
+        open_dataset(tmp_path / "missing")
+
+
+def _env(home: Path) -> dict:
+    return {**os.environ, "HF_LEROBOT_HOME": str(home), "HF_HUB_OFFLINE": "1", "PYTHONWARNINGS": "ignore"}
+
+
+def test_hub_leftover_then_collect_then_load_by_name(tmp_path, songs_dir):
+    """LeRobotDataset("rp1m") with nothing local leaves an empty folder; collect copes; then it loads."""
+    load = "from lerobot.datasets.lerobot_dataset import LeRobotDataset as L; d = L('rp1m'); print(d.num_episodes, d.num_frames)"
+    failed = subprocess.run([sys.executable, "-c", load], env=_env(tmp_path), capture_output=True, text=True)
+    assert failed.returncode != 0 and (tmp_path / "rp1m").is_dir()
+    ours = subprocess.run(CLI + ["dataset", "info"], env=_env(tmp_path), capture_output=True, text=True)
+    assert ours.returncode == 2 and "rp1m-bench collect" in ours.stderr and "Traceback" not in ours.stderr
+    out = subprocess.run(CLI + ["collect", "--songs", SONGS[0], "--rollouts", "2", "--expert", "none",
+                                "--midi-dir", str(songs_dir), "--json"],
+                         env=_env(tmp_path), capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    loaded = subprocess.run([sys.executable, "-c", load], env=_env(tmp_path), capture_output=True, text=True)
+    assert loaded.returncode == 0, loaded.stderr
+    episodes, frames = map(int, loaded.stdout.split())
+    assert episodes == 2 and frames == json.loads(out.stdout)["frames"]
+
+
+def test_killed_collection_resumes_complete(tmp_path, songs_dir):
+    """kill -9 while songs are in flight; the same command finishes with exactly what was asked."""
+    root = tmp_path / "rp1m"
+    argv = CLI + ["collect", "--songs", *SONGS, "--rollouts", "1", "--root", str(root), "--workers", "1",
+                  "--midi-dir", str(songs_dir), "--json"]
+    proc = subprocess.Popen(argv, env=_env(tmp_path), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    shards = root.with_name("rp1m.shards")
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(shards.glob("*/rp1m_shard.json"))) < 1:
+        time.sleep(0.2)
+    time.sleep(0.5)  # well inside the next song
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = len(list(shards.glob("*/rp1m_shard.json")))
+    assert 1 <= finished < len(SONGS)
+    out = subprocess.run(argv, env=_env(tmp_path), capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert len(result["reused"]) >= finished and result["episodes"] == len(SONGS)
+    assert not list(shards.glob(".tmp-*"))
+    ds = open_dataset(root)
+    table = episodes_table(root)
+    assert ds.num_episodes == 4 and sorted(set(table["song_id"])) == sorted(SONGS)
+    assert ds.num_frames == int(table["length"].sum()) == result["frames"]
+    store = FrameStore(ds)  # every frame reads back
+    assert len(store) == ds.num_frames and torch.isfinite(store.data["action"]).all()
+
+
+def test_card_and_figures_come_from_the_data(dataset_root, tmp_path):
+    from rp1m_bench.dataset.card import write_card
+    from rp1m_bench.dataset.stats import dataset_statistics, plot_statistics
+
+    table = episodes_table(dataset_root)
+    card = write_card(dataset_root, out=tmp_path / "README.md")[-1].read_text()
+    assert f"**{len(table)} episodes**" in card and SONGS[0] in card and "license: other" in card
+    assert f"{table['f1'].mean():.3f}" in card
+    stats = dataset_statistics(dataset_root)
+    assert stats["episodes"] == len(table) and stats["total_presses"] > 0
+    assert stats["white_key_share"] + stats["black_key_share"] == pytest.approx(1.0)
+    assert set(stats["active_keys_per_song"]) == set(table["song_id"])
+    paths = plot_statistics(stats, tmp_path / "figs")
+    assert all(p.stat().st_size > 1000 for p in paths if p.suffix == ".png") and len(paths) == 4
+    assert json.loads(paths[-1].read_text())["episodes"] == len(table)
