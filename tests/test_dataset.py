@@ -200,3 +200,58 @@ def test_card_and_figures_come_from_the_data(dataset_root, tmp_path):
     paths = plot_statistics(stats, tmp_path / "figs")
     assert all(p.stat().st_size > 1000 for p in paths if p.suffix == ".png") and len(paths) == 4
     assert json.loads(paths[-1].read_text())["episodes"] == len(table)
+
+
+def _authors_zarr(path: Path, dataset_root: Path, song: str, derive: bool) -> tuple[dict, list]:
+    """Writes one task group in the RP1M authors' zarr layout from our collected episodes of `song`."""
+    import zarr
+
+    ds = open_dataset(dataset_root)
+    table = episodes_table(dataset_root)
+    rows = table[table["song_id"] == song]
+    stacks = {k: [] for k in ("state", "env", "action")}
+    for ep in rows["episode_index"]:
+        e = ds.meta.episodes[int(ep)]
+        idx = range(int(e["dataset_from_index"]), int(e["dataset_to_index"]))
+        frames = [ds[i] for i in idx]
+        stacks["state"].append(np.stack([f["observation.state"].numpy() for f in frames]))
+        stacks["env"].append(np.stack([f["observation.environment_state"].numpy() for f in frames]))
+        stacks["action"].append(np.stack([f["action"].numpy() for f in frames]))
+    state, env, action = (np.stack(stacks[k]) for k in ("state", "env", "action"))
+    root = zarr.open_group(str(path), mode="a")
+    group = root.create_group(f"RoboPianist-test-{song.split(':')[1].split('#')[0]}_{0 if derive else 1}")
+    arrays = {
+        "actions": action, "hand_joints": state[..., :46], "hand_fingertips": state[..., 46:],
+        "piano_states": env[..., :88] if derive else env[..., :89],
+        "goals": env[..., 89:178] if derive else env[..., 89:],  # current step only, or with lookahead
+    }
+    for name, value in arrays.items():
+        group.create_array(name, data=value)
+    return {"state": state, "env": env, "action": action}, list(rows["f1"])
+
+
+def test_convert_authors_zarr_layout(dataset_root, tmp_path):
+    from rp1m_bench.dataset.convert import convert_zarr
+
+    path = tmp_path / "rp1m.zarr"
+    full, f1_full = _authors_zarr(path, dataset_root, SONGS[0], derive=False)
+    derived, f1_derived = _authors_zarr(path, dataset_root, SONGS[1], derive=True)
+    result = convert_zarr(path, tmp_path / "converted", progress=False)
+    assert result["episodes"] == 4 and not result["errors"]
+    ds = open_dataset(tmp_path / "converted")
+    table = episodes_table(tmp_path / "converted")
+    assert list(table["song_id"]) == ["RoboPianist-test-piece0_1"] * 2 + ["RoboPianist-test-piece1_0"] * 2
+    store = FrameStore(ds)
+    steps = full["state"].shape[1]
+    for want, ep in ((full, 0), (derived, 2)):
+        e = ds.meta.episodes[ep]
+        rows = np.arange(int(e["dataset_from_index"]), int(e["dataset_to_index"]))
+        got = store.batch(rows)
+        np.testing.assert_array_equal(got["observation.state"][:, 0].numpy(), want["state"][0])
+        np.testing.assert_array_equal(got["observation.environment_state"][:, 0].numpy(), want["env"][0])
+        np.testing.assert_array_equal(got["action"][:, 0].numpy(), want["action"][0])
+    # F1 recomputed from key positions on T-1 steps agrees with the collected F1 on T steps
+    assert np.allclose(table["f1"][:2], f1_full, atol=2 / steps)
+    assert np.allclose(table["f1"][2:], f1_derived, atol=2 / steps)
+    with pytest.raises(Rp1mError, match="not a zarr group|no task groups"):
+        convert_zarr(tmp_path / "nothing", tmp_path / "x", progress=False)

@@ -5,7 +5,7 @@ Their layout: one group per task named `<env-name>_<idx>`, each holding arrays s
 only), `hand_fingertips` (30), `hand_joints` (46), `piano_states` (88 normalized key positions,
 optionally + 1 sustain state). What the layout lacks is derived, never invented: a goal without
 lookahead is shifted within the trajectory (zeros after the end, as the environment does); a
-missing sustain state is the previous action's sustain (the pedal follows it); each episode's F1
+missing sustain state is the previous action's sustain command (what the environment observes); each episode's F1
 is computed from the key positions (a key is down within 0.5° of its maximum, RoboPianist's rule)
 against the goal's current step. Fingering and reward are not in the layout: fingering is -1
 (none) and reward 0, and `rp1m/expert` says `converted`.
@@ -56,7 +56,7 @@ def _piano(piano: np.ndarray, actions: np.ndarray, group: str) -> np.ndarray:
     if piano.shape[-1] != 88:
         raise Rp1mError(f"{group}/piano_states: last dimension {piano.shape[-1]}, expected 88 or 89")
     sustain = np.zeros(piano.shape[:2] + (1,), dtype=piano.dtype)
-    sustain[:, 1:, 0] = actions[:, :-1, -1] >= 0.5
+    sustain[:, 1:, 0] = actions[:, :-1, -1]  # the environment observes the pedal's command
     return np.concatenate([piano, sustain], axis=-1)
 
 
@@ -99,7 +99,7 @@ def group_episodes(arrays: dict[str, np.ndarray], name: str, down: np.ndarray):
         # The last action's keys are never observed, so the episode is scored on its first T-1 steps.
         scores = episode_metrics(
             piano[i, 1:, :88] >= down, goals[i, :-1, :88] > 0.5,
-            piano[i, 1:, 88] > 0.5, goals[i, :-1, 88] > 0.5, 1.0 / F.FPS,
+            piano[i, 1:, 88] >= 0.5, goals[i, :-1, 88] > 0.5, 1.0 / F.FPS,
         )
         yield frames, scores
 
