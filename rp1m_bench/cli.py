@@ -309,6 +309,30 @@ def _cmd_convert(args) -> int:
     return 1 if result["errors"] else 0
 
 
+# -- train ------------------------------------------------------------------------------------
+
+
+def _cmd_train(args) -> int:
+    from rp1m_bench.train import TrainSettings, train
+
+    overrides = dict(_parse_override(o) for o in args.set or [])
+    settings = TrainSettings(
+        policy=args.policy, songs=args.songs, steps=args.steps, seed=args.seed,
+        out=args.out or Path(f"runs/{args.policy}-{args.songs}-s{args.seed}"), root=args.root,
+        repo_id=args.repo_id, min_f1=args.min_f1, overrides=overrides, batch_size=args.batch_size,
+        eval_every=args.eval_every, eval_songs=args.eval_songs, eval_workers=args.workers,
+        wandb_mode=args.wandb_mode, device=args.device, progress=not args.json,
+    )
+    result = train(settings)
+    evals = [h for h in result.history if "eval_f1" in h]
+    summary = {"out": str(result.out), "step": result.step, "resumed_from": result.resumed_from,
+               "samples_per_second": round(result.samples_per_second, 1),
+               "loss": next((h["loss"] for h in reversed(result.history) if "loss" in h), None),
+               "eval": evals[-1] if evals else None}
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
 # -- demo -------------------------------------------------------------------------------------
 
 
@@ -417,6 +441,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_convert)
 
+    p = sub.add_parser("train", help="train an imitation policy on the first N songs of the dataset")
+    p.add_argument("--policy", required=True, help="bc-mlp, bet, dp-u or dp-t")
+    p.add_argument("--songs", type=int, default=12, help="nested subset size: 12 25 50 100 150")
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--batch-size", type=int, default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=None, help="run folder (default runs/<policy>-<songs>-s<seed>)")
+    p.add_argument("--root", type=Path, default=None, help="dataset folder (default $HF_LEROBOT_HOME/rp1m)")
+    p.add_argument("--repo-id", default="rp1m")
+    p.add_argument("--min-f1", type=float, default=0.0, help="train only on episodes with F1 ≥ this")
+    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="override configs/policies/<policy>.yaml")
+    p.add_argument("--eval-every", type=int, default=0, help="evaluate every N steps (0: at the end)")
+    p.add_argument("--eval-songs", type=int, default=3, help="first N in-distribution songs to evaluate on")
+    p.add_argument("--workers", type=int, default=None, help="evaluation processes")
+    p.add_argument("--wandb-mode", choices=("offline", "online", "disabled"), default="offline")
+    p.add_argument("--device", default="auto", help="auto, cpu or cuda")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_train)
+
     p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
     p.add_argument("--songs", type=int, default=3)
     p.add_argument("--workers", type=int, default=None)
@@ -437,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
         args.expert = DEFAULT_EXPERT
     try:
         return args.func(args)
-    except (Rp1mError, ValueError) as exc:
+    except (Rp1mError, ValueError, KeyError) as exc:
         _console(stderr=True).print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
         return 2
 

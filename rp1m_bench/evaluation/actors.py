@@ -74,12 +74,20 @@ def _specialist(arg: str) -> Actor:
     return SpecialistActor(arg)
 
 
+def _policy(arg: str) -> Actor:
+    """`policy:DIR[,inference=ddim,steps=10]`: a policy trained by `rp1m-bench train`."""
+    from rp1m_bench.train.actor import make_policy_actor
+
+    return make_policy_actor(arg)
+
+
 ActorFactory = Callable[[str], Actor]
 _REGISTRY: dict[str, ActorFactory] = {
     "none": lambda arg: NoneActor(),
     "random": lambda arg: RandomActor(),
     "expert": _expert,
     "specialist": _specialist,
+    "policy": _policy,
 }
 FLOORS = ("none", "random")
 

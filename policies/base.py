@@ -1,0 +1,62 @@
+"""What every policy is: normalized observations in, a chunk of normalized actions out."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from policies.config import PolicyConfig
+from policies.normalizer import Normalizer
+
+
+class Policy(nn.Module):
+    """Base class. Subclasses define `compute_loss` and `sample` on normalized tensors.
+
+    Observations are (B, n_obs_steps, obs_dim), actions (B, horizon, action_dim). `horizon` actions
+    start at the first observation step; the ones executed are `n_action_steps` from the current
+    step on (Diffusion Policy's convention: with one observation step, all of the first 4 of 4).
+    """
+
+    name = "base"
+    config_class = PolicyConfig
+
+    def __init__(self, config: PolicyConfig, obs_dim: int, action_dim: int,
+                 obs_normalizer: Normalizer, action_normalizer: Normalizer) -> None:
+        super().__init__()
+        self.config = config
+        self.obs_dim, self.action_dim = obs_dim, action_dim
+        self.obs_normalizer = obs_normalizer
+        self.action_normalizer = action_normalizer
+
+    # -- training ---------------------------------------------------------------------------
+
+    def fit_data(self, actions: torch.Tensor, generator: torch.Generator) -> dict:
+        """Fits what is fitted on data before training (BeT's bins), on normalized (N, A) actions."""
+        return {}
+
+    def compute_loss(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, dict]:
+        """Returns (loss, logs) for normalized observations and the actions that followed them."""
+        raise NotImplementedError
+
+    def parameter_groups(self) -> list[dict]:
+        """Returns the optimiser's parameter groups (weight decay on all, unless a policy says otherwise)."""
+        return [{"params": [p for p in self.parameters() if p.requires_grad], "weight_decay": self.config.weight_decay}]
+
+    # -- acting -----------------------------------------------------------------------------
+
+    def sample(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """Returns normalized actions (B, horizon, action_dim) for normalized observations."""
+        raise NotImplementedError
+
+    @torch.no_grad()
+    def predict_action_chunk(self, obs: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+        """Returns the actions to execute (B, n_action_steps, action_dim) for raw observations."""
+        c = self.config
+        actions = self.sample(self.obs_normalizer(obs), generator)
+        start = c.n_obs_steps - 1
+        return self.action_normalizer.unnormalize(actions[:, start:start + c.n_action_steps])
+
+    def training_batch(self, batch: dict) -> tuple[torch.Tensor, torch.Tensor]:
+        """Returns normalized (obs, actions) from a FrameStore batch."""
+        obs = torch.cat([batch["observation.state"], batch["observation.environment_state"]], dim=-1)
+        return self.obs_normalizer(obs), self.action_normalizer(batch["action"])

@@ -1,0 +1,133 @@
+"""Diffusion Policy (Chi et al. 2023) around either noise network: DP-U (1-D U-Net) or DP-T (transformer).
+
+Training adds DDPM noise to normalized action chunks and regresses it (epsilon prediction).
+Acting denoises from Gaussian noise: DDPM with all 100 steps (the paper's mode), or DDIM with
+few steps (the fast mode), on the same weights. Samples are clipped to [-1, 1], the normalized range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+
+from policies.base import Policy
+from policies.config import PolicyConfig
+from policies.diffusion.transformer import TransformerForDiffusion
+from policies.diffusion.unet1d import ConditionalUnet1D
+
+
+@dataclass
+class DiffusionConfig(PolicyConfig):
+    n_obs_steps: int = 1
+    horizon: int = 4
+    n_action_steps: int = 4
+    num_train_timesteps: int = 100
+    beta_schedule: str = "squaredcos_cap_v2"
+    prediction_type: str = "epsilon"
+    clip_sample: bool = True
+    inference: str = "ddpm"  # ddpm: all training steps; ddim: `inference_steps` of them
+    inference_steps: int = 100
+    ema_power: float = 0.75
+
+
+@dataclass
+class DPUConfig(DiffusionConfig):
+    down_dims: list[int] = field(default_factory=lambda: [256, 512, 1024])
+    diffusion_step_embed_dim: int = 256
+    kernel_size: int = 5
+    n_groups: int = 8
+
+
+@dataclass
+class DPTConfig(DiffusionConfig):
+    n_layer: int = 8
+    n_head: int = 4
+    n_emb: int = 156
+    p_drop_emb: float = 0.0
+    p_drop_attn: float = 0.3
+
+
+class DiffusionPolicy(Policy):
+    """The shared diffusion policy; subclasses build the noise network."""
+
+    def __init__(self, config: DiffusionConfig, obs_dim, action_dim, obs_normalizer, action_normalizer) -> None:
+        super().__init__(config, obs_dim, action_dim, obs_normalizer, action_normalizer)
+        from diffusers import DDPMScheduler
+
+        if config.inference not in ("ddpm", "ddim"):
+            raise ValueError(f"inference must be ddpm or ddim, got {config.inference!r}")
+        self.noise_scheduler = DDPMScheduler(
+            num_train_timesteps=config.num_train_timesteps, beta_schedule=config.beta_schedule,
+            clip_sample=config.clip_sample, prediction_type=config.prediction_type,
+        )
+        self.net = self.build_net()
+
+    def build_net(self) -> nn.Module:
+        raise NotImplementedError
+
+    def condition(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs
+
+    def set_inference(self, mode: str, steps: int | None = None) -> None:
+        """Chooses how `sample` denoises: `ddpm` (all training steps) or `ddim` with `steps` steps."""
+        if mode not in ("ddpm", "ddim"):
+            raise ValueError(f"inference must be ddpm or ddim, got {mode!r}")
+        self.config.inference = mode
+        self.config.inference_steps = steps or (self.config.num_train_timesteps if mode == "ddpm" else 10)
+
+    def _inference_scheduler(self):
+        from diffusers import DDIMScheduler
+
+        c = self.config
+        if c.inference == "ddpm":
+            scheduler, steps = self.noise_scheduler, c.num_train_timesteps
+        else:
+            scheduler, steps = DDIMScheduler.from_config(self.noise_scheduler.config), c.inference_steps
+        scheduler.set_timesteps(steps)
+        return scheduler
+
+    def compute_loss(self, obs, actions):
+        noise = torch.randn_like(actions)
+        t = torch.randint(0, self.config.num_train_timesteps, (len(actions),), device=actions.device)
+        noisy = self.noise_scheduler.add_noise(actions, noise, t)
+        pred = self.net(noisy, t, self.condition(obs))
+        target = noise if self.config.prediction_type == "epsilon" else actions
+        loss = nn.functional.mse_loss(pred, target)
+        return loss, {"mse": float(loss.detach())}
+
+    def sample(self, obs, generator=None):
+        scheduler = self._inference_scheduler()
+        cond = self.condition(obs)
+        x = torch.randn((len(obs), self.config.horizon, self.action_dim), generator=generator, device=obs.device)
+        for t in scheduler.timesteps:
+            out = self.net(x, t.expand(len(obs)).to(obs.device), cond)
+            x = scheduler.step(out, t, x, generator=generator).prev_sample
+        return x
+
+
+class DPU(DiffusionPolicy):
+    name = "dp-u"
+    config_class = DPUConfig
+
+    def build_net(self):
+        c = self.config
+        return ConditionalUnet1D(self.action_dim, self.obs_dim * c.n_obs_steps, c.diffusion_step_embed_dim,
+                                 c.down_dims, c.kernel_size, c.n_groups)
+
+    def condition(self, obs):
+        return obs.flatten(1)  # global condition: the stacked observations
+
+
+class DPT(DiffusionPolicy):
+    name = "dp-t"
+    config_class = DPTConfig
+
+    def build_net(self):
+        c = self.config
+        return TransformerForDiffusion(self.action_dim, self.obs_dim, c.horizon, c.n_obs_steps, c.n_layer,
+                                       c.n_head, c.n_emb, c.p_drop_emb, c.p_drop_attn)
+
+    def parameter_groups(self):
+        return self.net.parameter_groups(self.config.weight_decay)
