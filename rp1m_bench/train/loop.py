@@ -138,7 +138,8 @@ def train(settings: TrainSettings) -> TrainResult:
         meta = read_meta(ckpt)
         if meta["policy"] != settings.policy:
             raise CheckpointError(f"{out} holds a {meta['policy']!r} run, not {settings.policy!r}; use another --out")
-        if meta["config"] != config.to_json() or meta["training_songs"] != songs or meta["seed"] != settings.seed:
+        same_config = meta["config"] == json.loads(json.dumps(config.to_json()))
+        if not same_config or meta["training_songs"] != songs or meta["seed"] != settings.seed:
             raise CheckpointError(f"{out} holds a run with other settings (config, songs or seed); use another --out")
     torch.manual_seed(settings.seed)
     np.random.seed(settings.seed % 2**32)
