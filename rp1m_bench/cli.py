@@ -196,21 +196,13 @@ def run_specialists(
 
     if ray_address is None:
         return {song: one(song) for song in songs}
-    try:
-        import ray
-    except ImportError as exc:
-        raise Rp1mError("--ray-address needs Ray: .venv/bin/pip install 'ray[default]'") from exc
-    ray.init(address=None if ray_address == "local" else ray_address, ignore_reinit_error=True,
-             include_dashboard=False if ray_address == "local" else None)
-    remote = ray.remote(num_cpus=1)(one)
-    refs = {song: remote.remote(song) for song in songs}
+    from rp1m_bench.parallel import fan_out
+
     results = {}
-    for song, ref in refs.items():
-        try:
-            results[song] = ray.get(ref)
-        except Exception as exc:  # one failed song does not stop the others
-            results[song] = {"error": str(exc).splitlines()[-1]}
-    return results
+    for song, out in fan_out(one, {song: (song,) for song in songs}, ray_address=ray_address):
+        # one failed song does not stop the others
+        results[song] = {"error": str(out).splitlines()[-1]} if isinstance(out, Exception) else out
+    return {song: results[song] for song in songs}
 
 
 def _cmd_specialist(args) -> int:

@@ -196,7 +196,8 @@ def test_card_and_figures_come_from_the_data(dataset_root, tmp_path):
     stats = dataset_statistics(dataset_root)
     assert stats["episodes"] == len(table) and stats["total_presses"] > 0
     assert stats["white_key_share"] + stats["black_key_share"] == pytest.approx(1.0)
-    assert set(stats["active_keys_per_song"]) == set(table["song_id"])
+    assert set(stats["active_keys_per_piece"]) == set(table["piece"])
+    assert all(0 < n <= 88 for n in stats["active_keys_per_piece"].values())
     paths = plot_statistics(stats, tmp_path / "figs")
     assert all(p.stat().st_size > 1000 for p in paths if p.suffix == ".png") and len(paths) == 4
     assert json.loads(paths[-1].read_text())["episodes"] == len(table)
@@ -255,3 +256,12 @@ def test_convert_authors_zarr_layout(dataset_root, tmp_path):
     assert np.allclose(table["f1"][2:], f1_derived, atol=2 / steps)
     with pytest.raises(Rp1mError, match="not a zarr group|no task groups"):
         convert_zarr(tmp_path / "nothing", tmp_path / "x", progress=False)
+
+
+@pytest.mark.slow
+def test_collection_fans_out_over_ray(tmp_path, songs_dir):
+    pytest.importorskip("ray")
+    result = collect(SONGS[:2], rollouts=1, expert="none", root=tmp_path / "rp1m", midi_dir=songs_dir,
+                     ray_address="local", progress=False)
+    assert not result.errors and result.episodes == 2
+    assert open_dataset(tmp_path / "rp1m").num_episodes == 2

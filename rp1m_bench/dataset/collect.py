@@ -135,6 +135,8 @@ def _collect_song_safely(*args) -> dict:
 
 def _prepare_root(root: Path) -> None:
     """Clears what a previous run or a failed Hub lookup left at `root`, or refuses a foreign folder."""
+    for merging in root.parent.glob(f".{root.name}.merging-*"):  # a merge killed midway
+        shutil.rmtree(merging, ignore_errors=True)
     old = root.with_name(root.name + ".old")
     if old.exists() and not root.exists():  # killed between the two renames of a merge
         os.replace(old, root)

@@ -14,7 +14,7 @@ BLACK = np.array([(k + 9) % 12 in (1, 3, 6, 8, 10) for k in range(88)])  # key 0
 
 
 def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
-    """Returns per-key press counts, active keys per song and episode F1, read from the frames.
+    """Returns per-key press counts, active keys per piece and episode F1, read from the frames.
 
     A press is a key onset the expert played: the key's state crosses into RoboPianist's pressed
     band (within 0.5° of the bottom) between two frames of an episode.
@@ -24,24 +24,23 @@ def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> di
 
     root = dataset_root(root, repo_id)
     dataset = open_dataset(root, repo_id)
-    cols = read_columns(dataset, ["observation.environment_state", "episode_index", "task_index"])
+    cols = read_columns(dataset, ["observation.environment_state", "episode_index"])
     keys = cols["observation.environment_state"][:, :88] >= _key_down_fraction()
     episode = np.asarray(cols["episode_index"])
     same = np.r_[False, episode[1:] == episode[:-1]]
     onsets = keys & ~np.r_[np.zeros((1, 88), bool), keys[:-1]] & same[:, None]
     presses = onsets.sum(axis=0)
-    tasks = dataset.meta.tasks
-    task_names = {int(i): str(t) for t, i in zip(tasks.index, tasks["task_index"])}
-    task = np.asarray(cols["task_index"])
-    active = {task_names[t]: int(keys[task == t].any(axis=0).sum()) for t in np.unique(task)}
     table = episodes_table(root, repo_id)
+    piece_of_episode = dict(zip(table["episode_index"], table["piece"]))
+    pieces = np.array([piece_of_episode[e] for e in episode])
+    active = {p: int(keys[pieces == p].any(axis=0).sum()) for p in dict.fromkeys(table["piece"])}
     total = int(presses.sum())
     return {
         "presses_per_key": presses.tolist(),
         "total_presses": total,
         "black_key_share": float(presses[BLACK].sum() / total) if total else 0.0,
         "white_key_share": float(presses[~BLACK].sum() / total) if total else 0.0,
-        "active_keys_per_song": active,
+        "active_keys_per_piece": active,
         "episode_f1": [float(x) for x in table["f1"]],
         "episodes": len(table), "frames": int(len(episode)),
     }
@@ -69,8 +68,8 @@ def plot_statistics(stats: dict, out: Path) -> list[Path]:
     fig.savefig(paths[-1], dpi=120)
     plt.close(fig)
     for name, values, xlabel, title, bins in (
-        ("active_keys.png", list(stats["active_keys_per_song"].values()), "distinct keys pressed per song",
-         f"Active keys per song ({len(stats['active_keys_per_song'])} songs)", 20),
+        ("active_keys.png", list(stats["active_keys_per_piece"].values()), "distinct keys pressed per piece",
+         f"Active keys per piece ({len(stats['active_keys_per_piece'])} pieces)", 20),
         ("episode_f1.png", stats["episode_f1"], "episode F1", f"Episode F1 ({stats['episodes']} episodes)",
          np.linspace(0, 1, 21)),
     ):
