@@ -325,6 +325,53 @@ def _cmd_train(args) -> int:
     return 0
 
 
+# -- benchmark --------------------------------------------------------------------------------
+
+
+def _cmd_benchmark(args) -> int:
+    from rp1m_bench.grid import GridSettings, run_grid
+
+    settings = GridSettings(
+        policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
+        runs=args.runs, results=args.results, batch_size=args.batch_size,
+        diffusion_inference=None if args.diffusion_inference == "ddpm" else args.diffusion_inference,
+        workers=args.workers,
+    )
+    out = run_grid(settings)
+    print((args.results / "table.md").read_text())
+    print(json.dumps({"table": str(args.results / "table.json"), "plot": str(args.results / "f1_vs_songs.png"),
+                      "cells": len([r for r in out["rows"] if r["songs"]]) // 2}, indent=2))
+    return 0
+
+
+# -- leaderboard ------------------------------------------------------------------------------
+
+
+def _cmd_leaderboard(args) -> int:
+    from rp1m_bench import leaderboard
+
+    if args.leaderboard_command == "submit":
+        data = leaderboard.make_submission(args.checkpoint, args.method, args.inference, args.seed,
+                                           args.workers, progress=True)
+        out = args.out or Path("leaderboard/submissions") / f"{Path(args.checkpoint).name}.json"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(data, indent=1) + "\n")
+        print(json.dumps({"submission": str(out), "id_f1": data["results"]["in_distribution"]["f1"],
+                          "ood_f1": data["results"]["out_of_distribution"]["f1"]}, indent=2))
+    elif args.leaderboard_command == "verify":
+        try:
+            measured = leaderboard.verify(args.submission, args.checkpoint, args.workers)
+        except leaderboard.VerificationError as exc:
+            _console(stderr=True).print(f"[red]rejected:[/red] {exc}", highlight=False, soft_wrap=True)
+            return 1
+        print(json.dumps({"verified": str(args.submission),
+                          **{k: v["f1"] for k, v in measured.items()}}, indent=2))
+    else:
+        for path in leaderboard.render(args.dir):
+            print(path)
+    return 0
+
+
 # -- demo -------------------------------------------------------------------------------------
 
 
@@ -451,6 +498,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="auto", help="auto, cpu or cuda")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("benchmark", help="the multi-task table: train and score policies × song counts")
+    p.add_argument("--policies", nargs="+", default=["bc-mlp", "bet", "dp-u", "dp-t"])
+    p.add_argument("--songs", nargs="+", type=int, default=[12, 25, 50, 100, 150])
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--seeds", nargs="+", type=int, default=[0])
+    p.add_argument("--batch-size", type=int, default=None)
+    p.add_argument("--diffusion-inference", default="ddim-10", help="ddim-N (fast) or ddpm (the paper's)")
+    p.add_argument("--root", type=Path, default=None)
+    p.add_argument("--runs", type=Path, default=Path("runs/benchmark"))
+    p.add_argument("--results", type=Path, default=Path("benchmarks/results/grid"))
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=_cmd_benchmark)
+
+    p = sub.add_parser("leaderboard", help="submit, verify and render leaderboard entries")
+    lb = p.add_subparsers(dest="leaderboard_command", required=True)
+    q = lb.add_parser("submit", help="score a checkpoint on both splits and write a submission JSON")
+    q.add_argument("checkpoint", type=Path)
+    q.add_argument("--method", default=None, help="the name shown on the leaderboard")
+    q.add_argument("--inference", default=None, help="diffusion only: ddpm or ddim-N")
+    q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--workers", type=int, default=None)
+    q.add_argument("--out", type=Path, default=None)
+    q = lb.add_parser("verify", help="re-score a submission's checkpoint and check every claim")
+    q.add_argument("submission", type=Path)
+    q.add_argument("--checkpoint", type=Path, required=True)
+    q.add_argument("--workers", type=int, default=None)
+    q = lb.add_parser("render", help="build leaderboard/README.md and leaderboard/index.html")
+    q.add_argument("--dir", type=Path, default=Path("leaderboard"))
+    p.set_defaults(func=_cmd_leaderboard)
 
     p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
     p.add_argument("--songs", type=int, default=3)

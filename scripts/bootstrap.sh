@@ -4,8 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# robopianist's pyaudio builds from source against PortAudio; its synthesizer needs FluidSynth.
-SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3)
+# robopianist's pyaudio builds from source against PortAudio; its synthesizer needs FluidSynth;
+# the leaderboard page's test runs in a real headless browser (Debian's chromium).
+SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3 chromium)
 missing=()
 for pkg in "${SYSTEM_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

@@ -40,3 +40,31 @@ def midi_dir(tmp_path) -> Path:
 @pytest.fixture(scope="session")
 def rng():
     return np.random.default_rng(0)
+
+
+def make_world(base: Path, monkeypatch, collect_songs: bool = True) -> dict:
+    """A small benchmark world: a splits file whose pool is three short MIDI melodies (subsets 2
+    and 3, the first 2 in-distribution, a fourth melody out-of-distribution), the policy configs,
+    and a dataset the training-free expert collected from the pool."""
+    import shutil
+
+    import yaml
+
+    from rp1m_bench.dataset import collect
+
+    midi = base / "midi"
+    melody = [0, 2, 4, 5, 7, 5, 4, 2]
+    for i in range(4):
+        write_midi(midi / f"m{i}.mid", [(62 + i + melody[k % 8], 0.5 * k, 0.5 * k + 0.45) for k in range(10)])
+    configs = base / "configs"
+    shutil.copytree(Path(__file__).parents[1] / "configs" / "policies", configs / "policies")
+    splits = {"subsets": [2, 3], "train": [{"id": f"midi:m{i}#0"} for i in range(3)], "ood": [{"id": "midi:m3#0"}]}
+    (configs / "splits.yaml").write_text(yaml.safe_dump(splits))
+    monkeypatch.setenv("RP1M_CONFIGS", str(configs))
+    monkeypatch.setenv("RP1M_MIDI_DIR", str(midi))
+    root = base / "lerobot" / "rp1m"
+    if collect_songs:
+        result = collect([f"midi:m{i}#0" for i in range(3)], rollouts=1, expert="expert", root=root, workers=1,
+                         progress=False)
+        assert not result.errors
+    return {"root": root, "base": base, "midi": midi}

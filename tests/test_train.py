@@ -5,16 +5,13 @@ dataset collected from them, so that a training run takes seconds.
 """
 
 import json
-import shutil
 from pathlib import Path
 
 import pytest
-import yaml
 from safetensors.torch import load_file
 
-from conftest import write_midi
+from conftest import make_world
 from rp1m_bench.cli import main
-from rp1m_bench.dataset import collect
 from rp1m_bench.train import TrainSettings, train
 
 SMALL = {"hidden_dims": [32]}
@@ -22,23 +19,8 @@ SMALL = {"hidden_dims": [32]}
 
 @pytest.fixture(scope="module")
 def world(tmp_path_factory):
-    base = tmp_path_factory.mktemp("world")
-    midi = base / "midi"
-    melody = [0, 2, 4, 5, 7, 5, 4, 2]
-    for i in range(4):
-        write_midi(midi / f"m{i}.mid", [(62 + i + melody[k % 8], 0.5 * k, 0.5 * k + 0.45) for k in range(10)])
-    configs = base / "configs"
-    shutil.copytree(Path(__file__).parents[1] / "configs" / "policies", configs / "policies")
-    splits = {"subsets": [2, 3], "train": [{"id": f"midi:m{i}#0"} for i in range(3)], "ood": [{"id": "midi:m3#0"}]}
-    (configs / "splits.yaml").write_text(yaml.safe_dump(splits))
     mp = pytest.MonkeyPatch()
-    mp.setenv("RP1M_CONFIGS", str(configs))
-    mp.setenv("RP1M_MIDI_DIR", str(midi))
-    root = base / "lerobot" / "rp1m"
-    result = collect([f"midi:m{i}#0" for i in range(3)], rollouts=1, expert="expert", root=root, workers=1,
-                     progress=False)
-    assert not result.errors
-    yield {"root": root, "base": base}
+    yield make_world(tmp_path_factory.mktemp("world"), mp)
     mp.undo()
 
 

@@ -1,0 +1,192 @@
+"""`rp1m-bench benchmark`: the paper's multi-task table — policies × nested song counts × seeds.
+
+Each cell trains a policy on the first N pool songs (`rp1m-bench train`, resumable), scores the
+checkpoint with the shared evaluator on the in-distribution and out-of-distribution songs, and
+writes the cell's JSON (a leaderboard submission: per-song P/R/F1 on both splits) under
+`<results>/cells/`. Finished cells are not redone; an interrupted cell resumes its training.
+The none/random floors are scored the same way. The table is the mean over seeds.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+PAPER = {  # RP1M (CoRL 2024), Table 2: in-distribution at 12 songs, OOD at 150 songs
+    ("bc-mlp", 12, "id"): 0.529, ("bet", 12, "id"): 0.062, ("dp-u", 12, "id"): 0.539, ("dp-t", 12, "id"): 0.357,
+    ("bc-mlp", 150, "ood"): 0.187, ("bet", 150, "ood"): 0.125, ("dp-u", 150, "ood"): 0.256, ("dp-t", 150, "ood"): 0.316,
+}
+FLOORS = ("none", "random")
+SPLIT_KEYS = {"id": "in_distribution", "ood": "out_of_distribution"}
+
+
+@dataclass
+class GridSettings:
+    policies: list[str]
+    songs: list[int]
+    steps: int = 2000
+    seeds: list[int] = field(default_factory=lambda: [0])
+    root: Path | None = None
+    runs: Path = Path("runs/benchmark")
+    results: Path = Path("benchmarks/results/grid")
+    batch_size: int | None = None
+    diffusion_inference: str | None = "ddim-10"  # the fast mode; "ddpm" is the paper's (slow on a CPU)
+    workers: int | None = None
+    progress: bool = True
+
+    def inference(self, policy: str) -> str | None:
+        return self.diffusion_inference if policy.startswith("dp") else None
+
+
+def _write(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, path)
+
+
+def _floor_cell(actor: str, seed: int, workers: int | None) -> dict:
+    from rp1m_bench.evaluation import evaluate, mean_metrics
+    from rp1m_bench.music.splits import split_songs
+
+    out = {"policy": actor, "seed": seed, "results": {}}
+    for split, key in SPLIT_KEYS.items():
+        scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=False)
+        out["results"][key] = {**{k: v for k, v in mean_metrics(scored).items() if k in ("f1", "onset_f1")},
+                               "songs": [{"song": r.song, "f1": r.metrics.get("f1")} for r in scored]}
+    return out
+
+
+def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict:
+    """Trains and scores one cell (or returns it when it is already done)."""
+    from rp1m_bench.leaderboard.submission import make_submission, score_splits
+    from rp1m_bench.train import TrainSettings, train
+
+    path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
+    want = {"steps": settings.steps, "batch_size": settings.batch_size, "inference": settings.inference(policy)}
+    if path.exists():
+        cell = json.loads(path.read_text())
+        if cell.get("grid") == want:
+            return cell
+    run = train(TrainSettings(policy=policy, songs=songs, steps=settings.steps, seed=seed, root=settings.root,
+                              out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=settings.batch_size,
+                              eval_songs=0, wandb_mode="disabled", progress=settings.progress))
+    inference = settings.inference(policy)
+    results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=False)
+    submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
+                                 seed=seed, results=results)
+    cell = {"policy": policy, "songs": songs, "seed": seed, "grid": want, "checkpoint": str(run.out / "checkpoint"),
+            "train_samples_per_second": round(run.samples_per_second, 1), "results": submission["results"],
+            "submission": submission}
+    _write(path, cell)
+    return cell
+
+
+def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
+    """Returns the table's rows: mean F1 and onset F1 over seeds per (policy, songs, split)."""
+    rows = []
+    groups: dict[tuple, list[dict]] = {}
+    for cell in cells:
+        groups.setdefault((cell["policy"], cell["songs"]), []).append(cell)
+    for floor in floors:
+        groups.setdefault((floor["policy"], 0), []).append(floor)
+    for (policy, songs), members in sorted(groups.items()):
+        for split, key in SPLIT_KEYS.items():
+            f1 = [m["results"][key]["f1"] for m in members]
+            onset = [m["results"][key].get("onset_f1", float("nan")) for m in members]
+            rows.append({"policy": policy, "songs": songs or None, "split": split, "f1": float(np.mean(f1)),
+                         "f1_std": float(np.std(f1)), "onset_f1": float(np.mean(onset)), "seeds": len(members),
+                         "paper_f1": PAPER.get((policy, songs, split))})
+    return rows
+
+
+def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
+    songs = sorted({r["songs"] for r in rows if r["songs"]})
+    lines = [
+        "# Multi-task benchmark (the paper's Table 2 layout)", "",
+        f"Dataset: {dataset.get('episodes')} episodes, {dataset.get('frames')} frames, {dataset.get('songs')} songs "
+        f"(expert `{dataset.get('expert')}`, episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
+        f"Training: {settings.steps} steps per cell, batch {settings.batch_size or 'per policy config'}, "
+        f"seeds {settings.seeds}. Diffusion acts with `{settings.diffusion_inference or 'ddpm'}`. "
+        "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
+    ]
+    for split, title in (("id", "In-distribution"), ("ood", "Out-of-distribution")):
+        lines += [f"## {title}", "", "| policy | " + " | ".join(f"{n} songs" for n in songs) + " |",
+                  "|---|" + "---:|" * len(songs)]
+        for policy in dict.fromkeys(r["policy"] for r in rows):
+            cells = []
+            for n in songs:
+                match = [r for r in rows if r["policy"] == policy and r["split"] == split and r["songs"] in (n, None)]
+                if not match:
+                    cells.append("—")
+                    continue
+                r = match[0]
+                paper = f" [{r['paper_f1']:.3f}]" if r["paper_f1"] is not None and r["songs"] == n else ""
+                cells.append(f"{r['f1']:.3f} / {r['onset_f1']:.3f}{paper}")
+            lines.append(f"| {policy} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot(rows: list[dict], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
+    for ax, split, title in ((axes[0], "id", "in-distribution"), (axes[1], "ood", "out-of-distribution")):
+        for policy in dict.fromkeys(r["policy"] for r in rows):
+            pts = sorted((r["songs"], r["f1"]) for r in rows if r["policy"] == policy and r["split"] == split and r["songs"])
+            floor = [r["f1"] for r in rows if r["policy"] == policy and r["split"] == split and not r["songs"]]
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
+            elif floor:
+                ax.axhline(floor[0], linestyle="--", linewidth=1, color="grey" if policy == "none" else "silver",
+                           label=f"{policy} floor")
+        ax.set(xscale="log", xlabel="training songs", title=title)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("key-press F1")
+    axes[1].legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def run_grid(settings: GridSettings) -> dict:
+    """Runs (or completes) the grid and writes table.md, table.json and f1_vs_songs.png; returns the table."""
+    from rp1m_bench.dataset import collection_info, episodes_table
+    from rp1m_bench.music.splits import subsets
+
+    bad = [n for n in settings.songs if n not in subsets()]
+    if bad:
+        from rp1m_bench.errors import Rp1mError
+
+        raise Rp1mError(f"--songs must be nested subset sizes {list(subsets())}, got {bad}")
+    table = episodes_table(settings.root)
+    dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
+               "f1_mean": float(table["f1"].mean()),
+               "expert": collection_info(settings.root).get("request", {}).get("expert")}
+    floors = []
+    for actor in FLOORS:
+        for seed in settings.seeds:
+            path = settings.results / "cells" / f"{actor}-s{seed}.json"
+            if not path.exists():
+                _write(path, _floor_cell(actor, seed, settings.workers))
+            floors.append(json.loads(path.read_text()))
+    cells = [run_cell(settings, p, n, s) for p in settings.policies for n in settings.songs for s in settings.seeds]
+    rows = table_rows(cells, floors)
+    settings.results.mkdir(parents=True, exist_ok=True)
+    for cell in cells:  # each cell is also a leaderboard submission for its checkpoint
+        _write(settings.results / "submissions" / f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json",
+               cell["submission"])
+    (settings.results / "table.md").write_text(markdown(rows, settings, dataset))
+    _write(settings.results / "table.json", {"dataset": dataset, "steps": settings.steps, "seeds": settings.seeds,
+                                             "diffusion_inference": settings.diffusion_inference, "rows": rows})
+    plot(rows, settings.results / "f1_vs_songs.png")
+    return {"rows": rows, "dataset": dataset}

@@ -1,0 +1,152 @@
+"""Leaderboard: an honest submission verifies; each kind of tampering is rejected; the page renders."""
+
+import copy
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from conftest import make_world
+from rp1m_bench.leaderboard import VerificationError, make_submission, render, verify
+from rp1m_bench.train import TrainSettings, train
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    w = make_world(tmp_path_factory.mktemp("world"), mp)
+    run = train(TrainSettings(policy="bc-mlp", songs=2, steps=20, out=w["base"] / "run", root=w["root"],
+                              overrides={"hidden_dims": [32]}, batch_size=64, eval_songs=0,
+                              wandb_mode="disabled", device="cpu", progress=False))
+    w["checkpoint"] = run.out / "checkpoint"
+    w["submission"] = make_submission(run.out, method="BC-MLP tiny", workers=1, progress=False)
+    yield w
+    mp.undo()
+
+
+def write(tmp_path: Path, data: dict) -> Path:
+    path = tmp_path / "submission.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_honest_submission_verifies(world, tmp_path):
+    data = world["submission"]
+    assert [s["song"] for s in data["results"]["in_distribution"]["songs"]] == ["midi:m0#0", "midi:m1#0"]
+    assert [s["song"] for s in data["results"]["out_of_distribution"]["songs"]] == ["midi:m3#0"]
+    assert data["training_songs"] == ["midi:m0#0", "midi:m1#0"] and len(data["checkpoint_sha256"]) == 64
+    assert data["dataset"]["content_sha256"] is not None
+    measured = verify(write(tmp_path, data), world["checkpoint"], workers=1, progress=False)
+    assert measured["in_distribution"]["f1"] == pytest.approx(data["results"]["in_distribution"]["f1"], abs=1e-9)
+
+
+def tampered(data: dict, edit) -> dict:
+    out = copy.deepcopy(data)
+    edit(out)
+    return out
+
+
+CASES = {
+    "score": (lambda d: d["results"]["in_distribution"]["songs"][0].update(
+        f1=min(1.0, d["results"]["in_distribution"]["songs"][0]["f1"] + 0.01)), "off by"),
+    "mean": (lambda d: d["results"]["out_of_distribution"].update(
+        f1=min(1.0, d["results"]["out_of_distribution"]["f1"] + 0.02)), "claimed mean f1"),
+    "missing song": (lambda d: d["results"]["in_distribution"]["songs"].pop(1), "missing song midi:m1#0"),
+    "schema": (lambda d: d.update(extra="field"), "schema violation"),
+    "schema type": (lambda d: d["seeds"].update(train="zero"), "schema violation at seeds/train"),
+    "ood overlap": (lambda d: d["training_songs"].append("midi:m3#0"), "overlap the out-of-distribution split"),
+    "hash": (lambda d: d.update(checkpoint_sha256="0" * 64), "differs from the claimed"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_tampering_is_rejected_with_its_reason(world, tmp_path, case):
+    edit, reason = CASES[case]
+    with pytest.raises(VerificationError, match=reason):
+        verify(write(tmp_path, tampered(world["submission"], edit)), world["checkpoint"], workers=1, progress=False)
+
+
+def test_checkpoint_that_is_not_safetensors_or_was_changed_is_rejected(world, tmp_path):
+    path = write(tmp_path, world["submission"])
+    fake = tmp_path / "fake"
+    shutil.copytree(world["checkpoint"], fake)
+    (fake / "model.safetensors").write_bytes(b"\x80\x04pickle-not-safetensors")
+    with pytest.raises(VerificationError, match="not a safetensors file"):
+        verify(path, fake, workers=1, progress=False)
+    (fake / "model.safetensors").unlink()
+    with pytest.raises(VerificationError, match="only safetensors checkpoints are accepted"):
+        verify(path, fake, workers=1, progress=False)
+    changed = tmp_path / "changed"
+    shutil.copytree(world["checkpoint"], changed)
+    meta = json.loads((changed / "policy.json").read_text())
+    meta["action_normalizer"]["max"][0] += 0.5
+    (changed / "policy.json").write_text(json.dumps(meta))
+    with pytest.raises(VerificationError, match="sha256"):
+        verify(path, changed, workers=1, progress=False)
+
+
+def test_reading_a_submission_runs_nothing(world, tmp_path):
+    marker = tmp_path / "ran"
+    data = tampered(world["submission"], lambda d: d.update(method=f"__import__('os').system('touch {marker}')"))
+    verify(write(tmp_path, data), world["checkpoint"], workers=1, progress=False)  # only the name changed
+    assert not marker.exists()
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+
+
+def test_render_builds_a_sortable_page_in_a_real_browser(world, tmp_path):
+    board = tmp_path / "leaderboard"
+    (board / "submissions").mkdir(parents=True)
+    for i, f1 in enumerate((0.2, 0.6, 0.4)):
+        data = tampered(world["submission"], lambda d: d.update(method=f"method {i}"))
+        data["results"]["out_of_distribution"]["f1"] = f1
+        data["results"]["in_distribution"]["f1"] = 1 - f1
+        (board / "submissions" / f"s{i}.json").write_text(json.dumps(data))
+    paths = render(board)
+    readme = paths[0].read_text()
+    assert readme.index("method 1") < readme.index("method 2") < readme.index("method 0")  # by OOD F1
+    assert paths[2].stat().st_size > 1000
+    browser = _chromium()
+    if browser is None:
+        pytest.fail("no chromium: scripts/bootstrap.sh installs Debian's chromium for this test")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}"]
+    for key, expected in (("ood_f1", ["method 1", "method 2", "method 0"]),
+                          ("id_f1", ["method 0", "method 2", "method 1"])):
+        dom = subprocess.run([browser, *flags, "--dump-dom", f"file://{board / 'index.html'}#sort={key}"],
+                             capture_output=True, text=True, timeout=120).stdout
+        assert f'data-sorted-by="{key}"' in dom, dom[-500:]  # the page's script ran in the browser
+        body = dom.split("<tbody>")[1].split("</tbody>")[0]
+        order = [m for m in (f"method {i}" for i in range(3)) if m in body]
+        assert sorted(order, key=body.index) == expected
+
+
+def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path, monkeypatch):
+    from rp1m_bench import grid
+
+    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2, 3], steps=3, root=world["root"], runs=tmp_path / "runs",
+                                 results=tmp_path / "results", batch_size=16, workers=1, progress=False)
+    out = grid.run_grid(settings)
+    rows = out["rows"]
+    assert {(r["policy"], r["songs"], r["split"]) for r in rows} >= {
+        ("bc-mlp", 2, "id"), ("bc-mlp", 3, "ood"), ("none", None, "id"), ("random", None, "ood")}
+    table = (tmp_path / "results" / "table.md").read_text()
+    assert "| bc-mlp |" in table and "| none |" in table and "3 steps per cell" in table
+    assert (tmp_path / "results" / "f1_vs_songs.png").stat().st_size > 1000
+    cell = json.loads((tmp_path / "results" / "cells" / "bc-mlp-2-s0.json").read_text())
+    assert cell["results"]["in_distribution"]["f1"] == next(
+        r["f1"] for r in rows if (r["policy"], r["songs"], r["split"]) == ("bc-mlp", 2, "id"))
+    # the cell's submission verifies against its checkpoint
+    verify(tmp_path / "results" / "submissions" / "bc-mlp-2-s0.json", Path(cell["checkpoint"]), workers=1,
+           progress=False)
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("a finished cell was trained again")
+
+    monkeypatch.setattr("rp1m_bench.train.train", no_training)
+    again = grid.run_grid(settings)
+    assert again["rows"] == rows
