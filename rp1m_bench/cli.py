@@ -375,29 +375,51 @@ def _cmd_leaderboard(args) -> int:
 # -- demo -------------------------------------------------------------------------------------
 
 
-def run_demo(n_songs: int = 3, workers: int | None = None, actor: str = "expert") -> dict:
-    """The README's main job at this stage: list the splits, score an actor beside the floors."""
+def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int = 1500, rollouts: int = 1,
+             workers: int | None = None) -> dict:
+    """The README's main job on a small embedded default: collect → train → evaluate → table → leaderboard.
+
+    Collects the first nested subset of the pool (12 songs) with the training-free expert into
+    `out/rp1m`, trains `policy` for `steps` on it, scores it on the in-distribution and
+    out-of-distribution songs beside the none/random floors, and renders the table and leaderboard.
+    """
+    import shutil
+
+    from rp1m_bench.dataset import DEFAULT_EXPERT, collect
+    from rp1m_bench.grid import GridSettings, run_grid
+    from rp1m_bench.leaderboard import render
     from rp1m_bench.music.splits import split_songs, subsets
 
     console = _console()
-    console.rule("[bold]rp1m-bench demo")
+    console.rule("[bold]rp1m-bench demo: collect → train → evaluate → leaderboard")
     for split in ("train", "id", "ood"):
         ids = split_songs(split)
         console.print(f"[bold]{split}[/bold]: {len(ids)} songs, e.g. {', '.join(ids[:3])}")
-    console.print(f"nested training subsets: {subsets()}")
-    rows, _ = list_songs(song_ids=split_songs("id")[:n_songs])
-    for row in rows:
-        console.print(f"  {row['id']}: {row['duration_s']} s, {row['notes']} notes, keys {'–'.join(row['key_range'])}")
-    report = run_eval(actor, song_ids=split_songs("id")[:n_songs], workers=workers)
-    report["split"] = f"first {n_songs} in-distribution songs"
-    print_report(report)
-    return report
+    n = subsets()[0]
+    console.print(f"nested training subsets: {subsets()}; the demo uses the first {n} songs")
+    out = Path(out)
+    console.rule(f"1. collect {n} songs × {rollouts} rollout(s) with `{DEFAULT_EXPERT}`")
+    collected = collect(split_songs("train", n), rollouts, DEFAULT_EXPERT, root=out / "rp1m", workers=workers)
+    console.print(f"{collected.episodes} episodes, {collected.frames:,} frames in {collected.root}")
+    _report_errors(collected.errors)
+    console.rule(f"2–3. train {policy} for {steps} steps, score it on both splits beside the floors")
+    settings = GridSettings(policies=[policy], songs=[n], steps=steps, root=out / "rp1m", runs=out / "runs",
+                            results=out / "results", workers=workers)
+    table = run_grid(settings)
+    console.print((out / "results" / "table.md").read_text(), highlight=False)
+    console.rule("4. leaderboard")
+    board = out / "leaderboard"
+    (board / "submissions").mkdir(parents=True, exist_ok=True)
+    for path in (out / "results" / "submissions").glob("*.json"):
+        shutil.copy(path, board / "submissions" / path.name)
+    for path in render(board):
+        console.print(f"wrote {path}")
+    return {"collected": collected.to_json(), "rows": table["rows"], "leaderboard": str(board)}
 
 
 def _cmd_demo(args) -> int:
-    report = run_demo(args.songs, args.workers, args.actor)
-    _report_errors(report["errors"])
-    return 1 if report["errors"] else 0
+    report = run_demo(args.out, args.policy, args.steps, args.rollouts, args.workers)
+    return 1 if report["collected"]["errors"] else 0
 
 
 # -- parser -----------------------------------------------------------------------------------
@@ -529,10 +551,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     p.set_defaults(func=_cmd_leaderboard)
 
-    p = sub.add_parser("demo", help="the end-to-end demo on a small embedded default")
-    p.add_argument("--songs", type=int, default=3)
+    p = sub.add_parser("demo", help="the whole pipeline on a small embedded default (collect → train → leaderboard)")
+    p.add_argument("--out", type=Path, default=Path("runs/demo"))
+    p.add_argument("--policy", default="bc-mlp")
+    p.add_argument("--steps", type=int, default=1500)
+    p.add_argument("--rollouts", type=int, default=1)
     p.add_argument("--workers", type=int, default=None)
-    p.add_argument("--actor", default="expert", help="the actor shown beside the none/random floors")
     p.set_defaults(func=_cmd_demo)
     return parser
 

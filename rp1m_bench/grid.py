@@ -49,13 +49,13 @@ def _write(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-def _floor_cell(actor: str, seed: int, workers: int | None) -> dict:
+def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:
     from rp1m_bench.evaluation import evaluate, mean_metrics
     from rp1m_bench.music.splits import split_songs
 
     out = {"policy": actor, "seed": seed, "results": {}}
     for split, key in SPLIT_KEYS.items():
-        scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=False)
+        scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=progress)
         out["results"][key] = {**{k: v for k, v in mean_metrics(scored).items() if k in ("f1", "onset_f1")},
                                "songs": [{"song": r.song, "f1": r.metrics.get("f1")} for r in scored]}
     return out
@@ -76,7 +76,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
                               out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=settings.batch_size,
                               eval_songs=0, wandb_mode="disabled", progress=settings.progress))
     inference = settings.inference(policy)
-    results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=False)
+    results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
                                  seed=seed, results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "grid": want, "checkpoint": str(run.out / "checkpoint"),
@@ -177,7 +177,7 @@ def run_grid(settings: GridSettings) -> dict:
         for seed in settings.seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
             if not path.exists():
-                _write(path, _floor_cell(actor, seed, settings.workers))
+                _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
             floors.append(json.loads(path.read_text()))
     cells = [run_cell(settings, p, n, s) for p in settings.policies for n in settings.songs for s in settings.seeds]
     rows = table_rows(cells, floors)

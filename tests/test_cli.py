@@ -78,8 +78,14 @@ def test_console_script_is_installed():
     assert json.loads(out.stdout)["songs"][0]["steps"] == 197
 
 
-def test_demo_runs_end_to_end(capsys):
-    code, out, _ = run(capsys, "demo", "--songs", "1", "--actor", "none", "--workers", "1")
+def test_demo_runs_the_whole_pipeline(capsys, tmp_path, monkeypatch):
+    """collect → train → evaluate (both splits, floors) → table → leaderboard, in a small world."""
+    from conftest import make_world
+
+    make_world(tmp_path / "world", monkeypatch, collect_songs=False)
+    code, out, _ = run(capsys, "demo", "--out", str(tmp_path / "demo"), "--steps", "20", "--workers", "1")
     assert code == 0
-    assert "train: 150 songs" in out and "ood: 20 songs" in out
-    assert "TwinkleTwinkleRousseau#0" in out and "none F1" in out and "random F1" in out
+    assert "train: 3 songs" in out and "ood: 1 songs" in out
+    assert "2 episodes" in out and "| bc-mlp |" in out and "| none |" in out and "| random |" in out
+    board = tmp_path / "demo" / "leaderboard"
+    assert (board / "index.html").exists() and "bc-mlp" in (board / "README.md").read_text()
