@@ -134,3 +134,23 @@ def test_checkpoint_of_another_policy_or_pickle_is_refused(tmp_path):
     (tmp_path / "bc" / "policy.json").write_text(json.dumps(meta))
     with pytest.raises((CheckpointError, ValueError)):
         load_policy(tmp_path / "bc")
+
+
+def test_unet_inference_path_equals_the_training_path():
+    """Acting computes the U-Net with short-input convolutions as matrices and the observation's FiLM
+    part once per chunk; both are the same sums as the training path, up to float rounding."""
+    from policies.diffusion.unet1d import ConditionalUnet1D
+
+    torch.manual_seed(0)
+    net = ConditionalUnet1D(5, 12, step_embed_dim=16, down_dims=(16, 32, 64), kernel_size=5, n_groups=8).eval()
+    x, t, g = torch.randn(3, 4, 5), torch.tensor([3, 40, 99]), torch.randn(3, 12)
+    with torch.enable_grad():
+        reference = net(x, t, g).detach()
+    with torch.no_grad():
+        fast = net(x, t, g)
+        cached = net(x, t, cache=net.observation_cache(g))
+        net.down[0][0].block1[0].weight.add_(1.0)  # a changed weight invalidates the cached matrices
+        changed = net(x, t, g)
+    torch.testing.assert_close(fast, reference, rtol=1e-5, atol=1e-5)
+    torch.testing.assert_close(cached, reference, rtol=1e-5, atol=1e-5)
+    assert not torch.allclose(changed, reference, atol=1e-3)

@@ -97,12 +97,17 @@ class DiffusionPolicy(Policy):
         loss = nn.functional.mse_loss(pred, target)
         return loss, {"mse": float(loss.detach())}
 
+    def denoiser(self, obs: torch.Tensor):
+        """Returns f(x, t) = the noise network's prediction for these observations."""
+        cond = self.condition(obs)
+        return lambda x, t: self.net(x, t, cond)
+
     def sample(self, obs, generator=None):
         scheduler = self._inference_scheduler()
-        cond = self.condition(obs)
+        denoise = self.denoiser(obs)
         x = torch.randn((len(obs), self.config.horizon, self.action_dim), generator=generator, device=obs.device)
         for t in scheduler.timesteps:
-            out = self.net(x, t.expand(len(obs)).to(obs.device), cond)
+            out = denoise(x, t.expand(len(obs)).to(obs.device))
             x = scheduler.step(out, t, x, generator=generator).prev_sample
         return x
 
@@ -118,6 +123,12 @@ class DPU(DiffusionPolicy):
 
     def condition(self, obs):
         return obs.flatten(1)  # global condition: the stacked observations
+
+    def denoiser(self, obs):
+        if self.training:
+            return super().denoiser(obs)
+        cache = self.net.observation_cache(self.condition(obs))  # the observation's FiLM part, once per chunk
+        return lambda x, t: self.net(x, t, cache=cache)
 
 
 class DPT(DiffusionPolicy):

@@ -24,11 +24,42 @@ class SinusoidalPosEmb(nn.Module):
         return torch.cat([angle.sin(), angle.cos()], dim=-1)
 
 
+def conv_short(conv: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
+    """Returns conv(x) for a zero-padded "same" convolution; at inference, as one matrix product.
+
+    Action chunks are short (4 steps, 1 at the U-Net's bottom), shorter than the kernel: the outer
+    taps of a kernel-5 convolution over a length-1 input only ever meet padding. At inference the
+    taps that can touch x are kept as a matrix (cached per input length and weight version) and the
+    convolution is the same sum without its zero terms; CPU convolutions of batch 1 otherwise spend
+    most of their time copying weights.
+    """
+    if torch.is_grad_enabled() or conv.training:
+        return conv(x)
+    k, p, length = conv.kernel_size[0], conv.padding[0], x.shape[-1]
+    lo, hi = max(0, p - length + 1), min(k - 1, p + length - 1)
+    key = (length, conv.weight._version, conv.weight.data_ptr())
+    cache = conv.__dict__.setdefault("_rp1m_matrix", {})
+    if key not in cache:
+        cache.clear()
+        cache[key] = conv.weight[:, :, lo:hi + 1].reshape(conv.out_channels, -1).t().contiguous()
+    taps = hi - lo + 1
+    padded = nn.functional.pad(x, (p - lo, p - lo))
+    cols = padded.unfold(-1, taps, 1).transpose(1, 2).reshape(x.shape[0], length, -1)  # (B, L, C_in·taps)
+    out = cols @ cache[key]
+    if conv.bias is not None:
+        out = out + conv.bias
+    return out.transpose(1, 2)
+
+
 class Conv1dBlock(nn.Sequential):
     """Conv1d → GroupNorm → Mish."""
 
     def __init__(self, c_in: int, c_out: int, kernel: int, groups: int = 8) -> None:
         super().__init__(nn.Conv1d(c_in, c_out, kernel, padding=kernel // 2), nn.GroupNorm(groups, c_out), nn.Mish())
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        conv, norm, act = self
+        return act(norm(conv_short(conv, x)))
 
 
 class ConditionalResidualBlock1D(nn.Module):
@@ -41,9 +72,20 @@ class ConditionalResidualBlock1D(nn.Module):
         self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * c_out))
         self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
 
-    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
-        scale, bias = rearrange(self.film(cond), "b (two c) -> two b c 1", two=2)
+    def forward(self, x: torch.Tensor, cond: torch.Tensor, film: torch.Tensor | None = None) -> torch.Tensor:
+        scale, bias = rearrange(self.film(cond) if film is None else film, "b (two c) -> two b c 1", two=2)
         return self.block2(scale * self.block1(x) + bias) + self.skip(x)
+
+    def split_film(self, step_dim: int, global_cond: torch.Tensor):
+        """Returns f(step features) = this block's FiLM output, with the observation's part computed now.
+
+        Mish acts elementwise, so Linear(Mish([s, o])) = W_s·Mish(s) + (W_o·Mish(o) + b): the
+        observation part is the same at every denoising step of a chunk.
+        """
+        linear = self.film[1]
+        fixed = nn.functional.linear(nn.functional.mish(global_cond), linear.weight[:, step_dim:], linear.bias)
+        w_step = linear.weight[:, :step_dim]
+        return lambda step: nn.functional.linear(nn.functional.mish(step), w_step) + fixed
 
 
 class ConditionalUnet1D(nn.Module):
@@ -75,17 +117,31 @@ class ConditionalUnet1D(nn.Module):
         self.final = nn.Sequential(Conv1dBlock(down_dims[0], down_dims[0], kernel_size, n_groups),
                                    nn.Conv1d(down_dims[0], action_dim, 1))
 
-    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor) -> torch.Tensor:
-        cond = torch.cat([self.step_encoder(timestep), global_cond], dim=-1)
+    def blocks(self) -> list[ConditionalResidualBlock1D]:
+        return [m for m in self.modules() if isinstance(m, ConditionalResidualBlock1D)]
+
+    def observation_cache(self, global_cond: torch.Tensor) -> dict:
+        """Returns each block's FiLM with the observation's part precomputed, for a chunk's denoising loop."""
+        step_dim = self.step_encoder[0].dim
+        return {id(b): b.split_film(step_dim, global_cond) for b in self.blocks()}
+
+    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor | None = None,
+                cache: dict | None = None) -> torch.Tensor:
+        step = self.step_encoder(timestep)
+        cond = torch.cat([step, global_cond], dim=-1) if cache is None else None
+
+        def res(block, x):
+            return block(x, cond) if cache is None else block(x, None, film=cache[id(block)](step))
+
         x = rearrange(sample, "b t a -> b a t")
         skips = []
         for res1, res2, downsample in self.down:
-            x = res2(res1(x, cond), cond)
+            x = res(res2, res(res1, x))
             skips.append(x)
             x = downsample(x)
         for block in self.mid:
-            x = block(x, cond)
+            x = res(block, x)
         for res1, res2, upsample in self.up:
             x = torch.cat([x, skips.pop()], dim=1)
-            x = upsample(res2(res1(x, cond), cond))
+            x = upsample(res(res2, res(res1, x)))
         return rearrange(self.final(x), "b a t -> b t a")
