@@ -372,6 +372,25 @@ def _cmd_leaderboard(args) -> int:
     return 0
 
 
+# -- render -----------------------------------------------------------------------------------
+
+
+def _cmd_render(args) -> int:
+    import os
+
+    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"  # before mujoco is imported: offscreen, no display needed
+    from rp1m_bench.render import render
+
+    summary = render(args.song, args.actor, args.out, args.seed, not args.no_video, args.width, args.height,
+                     args.camera, args.max_steps, args.midi_dir)
+    for problem in summary["problems"]:
+        _console(stderr=True).print(f"[yellow]warning:[/yellow] {problem}", highlight=False, soft_wrap=True)
+    print(json.dumps({"files": summary["files"], "f1": summary["metrics"]["f1"], "problems": summary["problems"]},
+                     indent=2))
+    return 0
+
+
 # -- demo -------------------------------------------------------------------------------------
 
 
@@ -550,6 +569,19 @@ def build_parser() -> argparse.ArgumentParser:
     q = lb.add_parser("render", help="build leaderboard/README.md and leaderboard/index.html")
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     p.set_defaults(func=_cmd_leaderboard)
+
+    p = sub.add_parser("render", help="video with sound, piano roll and fingering of an actor playing a song")
+    p.add_argument("--song", required=True)
+    p.add_argument("--actor", default="expert", help="any actor spec: expert, policy:DIR, specialist:DIR, ...")
+    p.add_argument("--out", type=Path, default=Path("runs/render"))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-video", action="store_true", help="only the figures")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=360)
+    p.add_argument("--camera", default="piano/back", help="a camera of the scene (piano/back, piano/topdown, ...)")
+    p.add_argument("--max-steps", type=int, default=None, help="stop after N control steps")
+    p.add_argument("--midi-dir", type=Path, default=None)
+    p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser("demo", help="the whole pipeline on a small embedded default (collect → train → leaderboard)")
     p.add_argument("--out", type=Path, default=Path("runs/demo"))

@@ -5,8 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # robopianist's pyaudio builds from source against PortAudio; its synthesizer needs FluidSynth;
-# the leaderboard page's test runs in a real headless browser (Debian's chromium).
-SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3 chromium)
+# the leaderboard page's test runs in a real headless browser (chromium); MuJoCo renders offscreen with EGL.
+SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3 chromium libegl1 libgl1-mesa-dri)
 missing=()
 for pkg in "${SYSTEM_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

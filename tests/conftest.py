@@ -2,6 +2,10 @@ import os
 import sys
 from pathlib import Path
 
+# MuJoCo picks its OpenGL backend at import: offscreen EGL, so that render tests need no display.
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 import numpy as np
 import pretty_midi
 import pytest

@@ -1,0 +1,106 @@
+"""Figures of a performance: a piano roll (due vs pressed) and the fingering (who struck each note)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rp1m_bench.render.performance import Performance
+
+CORRECT, MISSED, WRONG = (0.2, 0.65, 0.3), (0.62, 0.75, 0.95), (0.85, 0.2, 0.2)
+FINGERS = ("thumb", "index", "middle", "ring", "little")
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _key_span(perf: Performance) -> tuple[int, int]:
+    used = np.flatnonzero(perf.notes.any(axis=0) | perf.pressed.any(axis=0))
+    if not used.size:
+        return 30, 58
+    return max(0, int(used[0]) - 2), min(87, int(used[-1]) + 2)
+
+
+def piano_roll(perf: Performance):
+    """Returns a matplotlib Figure: keys over time, correct / missed / wrong presses in three colours."""
+    plt = _plt()
+    lo, hi = _key_span(perf)
+    due, down = perf.notes[:, lo:hi + 1].T, perf.pressed[:, lo:hi + 1].T
+    image = np.ones(due.shape + (3,))
+    image[due & down] = CORRECT
+    image[due & ~down] = MISSED
+    image[~due & down] = WRONG
+    fig, ax = plt.subplots(figsize=(max(6, min(16, perf.duration / 1.5)), 3.2 + (hi - lo) / 25))
+    ax.imshow(image, aspect="auto", origin="lower", interpolation="nearest",
+              extent=(0, perf.duration, lo - 0.5, hi + 0.5))
+    ax.set(xlabel="time (s)", ylabel="key (0 = A0)",
+           title=f"{perf.song_id} — {perf.actor}: F1 {perf.metrics.get('f1', float('nan')):.3f}")
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color=CORRECT, label="pressed, due"), Patch(color=MISSED, label="due, missed"),
+                       Patch(color=WRONG, label="pressed, not due")], loc="upper right", fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    return fig
+
+
+def struck_notes(perf: Performance) -> list[dict]:
+    """Returns each due note (key, onset, end) and the finger that struck it (the fingertip nearest
+    the key when it first went down during the note), or None when it was never pressed."""
+    from rp1m_bench.music.goals import onsets
+
+    starts = onsets(perf.notes)
+    notes = []
+    for t0, key in zip(*np.nonzero(starts)):
+        t1 = t0
+        while t1 + 1 < len(perf.notes) and perf.notes[t1 + 1, key] and not starts[t1 + 1, key]:
+            t1 += 1
+        hit = np.flatnonzero(perf.pressed[t0:t1 + 1, key])
+        finger = None
+        if hit.size:
+            t = t0 + int(hit[0])
+            distance = np.linalg.norm(perf.fingertips[t, :, :2] - perf.key_positions[key, :2], axis=1)
+            finger = int(np.argmin(distance))
+        notes.append({"key": int(key), "onset": int(t0), "end": int(t1), "finger": finger})
+    return notes
+
+
+def fingering_figure(perf: Performance):
+    """Returns a Figure in the manner of RP1M's Figure 3: each note, coloured by the finger that struck it."""
+    plt = _plt()
+    notes = struck_notes(perf)
+    lo, hi = _key_span(perf)
+    colours = [plt.cm.tab10(i) for i in range(10)]  # one distinct colour per finger
+    fig, ax = plt.subplots(figsize=(max(8, min(18, perf.duration / 1.2)), 3.2 + (hi - lo) / 25))
+    dt = perf.control_timestep
+    for n in notes:
+        colour = (0.8, 0.8, 0.8) if n["finger"] is None else colours[n["finger"]]
+        ax.barh(n["key"], (n["end"] - n["onset"] + 1) * dt, left=n["onset"] * dt, height=0.8, color=colour,
+                edgecolor="black", linewidth=0.3)
+        if n["finger"] is not None:
+            ax.text((n["onset"] + 0.2) * dt, n["key"], str(n["finger"] % 5 + 1), va="center", fontsize=6)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=colours[i], label=f"{'RH' if i < 5 else 'LH'} {i % 5 + 1} ({FINGERS[i % 5]})") for i in range(10)]
+    handles.append(Patch(color=(0.8, 0.8, 0.8), label="not struck"))
+    struck = sum(n["finger"] is not None for n in notes)
+    ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False,
+              title="finger (1 = thumb)", title_fontsize=7)
+    ax.set(xlim=(0, perf.duration), ylim=(lo - 0.5, hi + 0.5), xlabel="time (s)", ylabel="key (0 = A0)",
+           title=f"{perf.song_id}: who struck each note ({struck}/{len(notes)} struck)")
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    _plt().close(fig)
+    return path
