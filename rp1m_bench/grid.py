@@ -98,9 +98,11 @@ def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
         for split, key in SPLIT_KEYS.items():
             f1 = [m["results"][key]["f1"] for m in members]
             onset = [m["results"][key].get("onset_f1", float("nan")) for m in members]
+            budget = members[0].get("grid", {})
             rows.append({"policy": policy, "songs": songs or None, "split": split, "f1": float(np.mean(f1)),
                          "f1_std": float(np.std(f1)), "onset_f1": float(np.mean(onset)), "seeds": len(members),
-                         "paper_f1": PAPER.get((policy, songs, split))})
+                         "steps": budget.get("steps"), "batch_size": budget.get("batch_size"),
+                         "inference": budget.get("inference"), "paper_f1": PAPER.get((policy, songs, split))})
     return rows
 
 
@@ -110,10 +112,16 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
         "# Multi-task benchmark (the paper's Table 2 layout)", "",
         f"Dataset: {dataset.get('episodes')} episodes, {dataset.get('frames')} frames, {dataset.get('songs')} songs "
         f"(expert `{dataset.get('expert')}`, episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
-        f"Training: {settings.steps} steps per cell, batch {settings.batch_size or 'per policy config'}, "
-        f"seeds {settings.seeds}. Diffusion acts with `{settings.diffusion_inference or 'ddpm'}`. "
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
+        "Training budgets:", "",
     ]
+    budgets = {}
+    for r in rows:
+        if r["songs"]:
+            budgets.setdefault(r["policy"], set()).add(
+                f"{r['steps']} steps, batch {r['batch_size'] or 'per config'}, {r['seeds']} seed(s)"
+                + (f", acting with {r['inference']}" if r["inference"] else ""))
+    lines += [f"- {policy}: {'; '.join(sorted(b))}" for policy, b in budgets.items()] + [""]
     for split, title in (("id", "In-distribution"), ("ood", "Out-of-distribution")):
         lines += [f"## {title}", "", "| policy | " + " | ".join(f"{n} songs" for n in songs) + " |",
                   "|---|" + "---:|" * len(songs)]
@@ -179,7 +187,13 @@ def run_grid(settings: GridSettings) -> dict:
             if not path.exists():
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
             floors.append(json.loads(path.read_text()))
-    cells = [run_cell(settings, p, n, s) for p in settings.policies for n in settings.songs for s in settings.seeds]
+    for p in settings.policies:
+        for n in settings.songs:
+            for s in settings.seeds:
+                run_cell(settings, p, n, s)
+    # the table shows every finished cell in the folder, also those of earlier runs with other budgets
+    cells = [json.loads(path.read_text()) for path in sorted((settings.results / "cells").glob("*.json"))]
+    cells = [c for c in cells if "grid" in c]
     rows = table_rows(cells, floors)
     settings.results.mkdir(parents=True, exist_ok=True)
     for cell in cells:  # each cell is also a leaderboard submission for its checkpoint

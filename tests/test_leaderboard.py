@@ -135,7 +135,7 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     assert {(r["policy"], r["songs"], r["split"]) for r in rows} >= {
         ("bc-mlp", 2, "id"), ("bc-mlp", 3, "ood"), ("none", None, "id"), ("random", None, "ood")}
     table = (tmp_path / "results" / "table.md").read_text()
-    assert "| bc-mlp |" in table and "| none |" in table and "3 steps per cell" in table
+    assert "| bc-mlp |" in table and "| none |" in table and "- bc-mlp: 3 steps, batch 16" in table
     assert (tmp_path / "results" / "f1_vs_songs.png").stat().st_size > 1000
     cell = json.loads((tmp_path / "results" / "cells" / "bc-mlp-2-s0.json").read_text())
     assert cell["results"]["in_distribution"]["f1"] == next(
