@@ -80,15 +80,16 @@ def fingering_figure(perf: Performance):
     fig, ax = plt.subplots(figsize=(max(8, min(18, perf.duration / 1.2)), 3.2 + (hi - lo) / 25))
     dt = perf.control_timestep
     for n in notes:
-        colour = (0.8, 0.8, 0.8) if n["finger"] is None else colours[n["finger"]]
-        ax.barh(n["key"], (n["end"] - n["onset"] + 1) * dt, left=n["onset"] * dt, height=0.8, color=colour,
-                edgecolor="black", linewidth=0.3)
+        missed = n["finger"] is None
+        ax.barh(n["key"], (n["end"] - n["onset"] + 1) * dt, left=n["onset"] * dt, height=0.8,
+                color="white" if missed else colours[n["finger"]], edgecolor="black", linewidth=0.3,
+                hatch="////" if missed else None)
         if n["finger"] is not None:
             ax.text((n["onset"] + 0.2) * dt, n["key"], str(n["finger"] % 5 + 1), va="center", fontsize=6)
     from matplotlib.patches import Patch
 
     handles = [Patch(color=colours[i], label=f"{'RH' if i < 5 else 'LH'} {i % 5 + 1} ({FINGERS[i % 5]})") for i in range(10)]
-    handles.append(Patch(color=(0.8, 0.8, 0.8), label="not struck"))
+    handles.append(Patch(facecolor="white", edgecolor="black", hatch="////", label="not struck"))
     struck = sum(n["finger"] is not None for n in notes)
     ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False,
               title="finger (1 = thumb)", title_fontsize=7)
