@@ -335,7 +335,7 @@ def _cmd_benchmark(args) -> int:
         policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
         runs=args.runs, results=args.results, batch_size=args.batch_size,
         diffusion_inference=None if args.diffusion_inference == "ddpm" else args.diffusion_inference,
-        workers=args.workers,
+        workers=args.workers, overrides=dict(_parse_override(o) for o in args.set or []),
     )
     out = run_grid(settings)
     print((args.results / "table.md").read_text())
@@ -551,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", type=Path, default=Path("runs/benchmark"))
     p.add_argument("--results", type=Path, default=Path("benchmarks/results/grid"))
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="config overrides for every policy of this run")
     p.set_defaults(func=_cmd_benchmark)
 
     p = sub.add_parser("leaderboard", help="submit, verify and render leaderboard entries")

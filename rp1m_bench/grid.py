@@ -37,6 +37,7 @@ class GridSettings:
     diffusion_inference: str | None = "ddim-10"  # the fast mode; "ddpm" is the paper's (slow on a CPU)
     workers: int | None = None
     progress: bool = True
+    overrides: dict = field(default_factory=dict)  # config overrides for every policy of this run
 
     def inference(self, policy: str) -> str | None:
         return self.diffusion_inference if policy.startswith("dp") else None
@@ -67,14 +68,16 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
     from rp1m_bench.train import TrainSettings, train
 
     path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
-    want = {"steps": settings.steps, "batch_size": settings.batch_size, "inference": settings.inference(policy)}
+    want = {"steps": settings.steps, "batch_size": settings.batch_size, "inference": settings.inference(policy),
+            **({"overrides": settings.overrides} if settings.overrides else {})}
     if path.exists():
         cell = json.loads(path.read_text())
         if cell.get("grid") == want:
             return cell
     run = train(TrainSettings(policy=policy, songs=songs, steps=settings.steps, seed=seed, root=settings.root,
                               out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=settings.batch_size,
-                              eval_songs=0, wandb_mode="disabled", progress=settings.progress))
+                              overrides=settings.overrides, eval_songs=0, wandb_mode="disabled",
+                              progress=settings.progress))
     inference = settings.inference(policy)
     results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
@@ -102,7 +105,8 @@ def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
             rows.append({"policy": policy, "songs": songs or None, "split": split, "f1": float(np.mean(f1)),
                          "f1_std": float(np.std(f1)), "onset_f1": float(np.mean(onset)), "seeds": len(members),
                          "steps": budget.get("steps"), "batch_size": budget.get("batch_size"),
-                         "inference": budget.get("inference"), "paper_f1": PAPER.get((policy, songs, split))})
+                         "inference": budget.get("inference"), "overrides": budget.get("overrides"),
+                         "paper_f1": PAPER.get((policy, songs, split))})
     return rows
 
 
@@ -120,7 +124,8 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
         if r["songs"]:
             budgets.setdefault(r["policy"], set()).add(
                 f"{r['steps']} steps, batch {r['batch_size'] or 'per config'}, {r['seeds']} seed(s)"
-                + (f", acting with {r['inference']}" if r["inference"] else ""))
+                + (f", acting with {r['inference']}" if r["inference"] else "")
+                + (f", overrides {r['overrides']}" if r.get("overrides") else ""))
     lines += [f"- {policy}: {'; '.join(sorted(b))}" for policy, b in budgets.items()] + [""]
     for split, title in (("id", "In-distribution"), ("ood", "Out-of-distribution")):
         lines += [f"## {title}", "", "| policy | " + " | ".join(f"{n} songs" for n in songs) + " |",
