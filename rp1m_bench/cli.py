@@ -336,6 +336,7 @@ def _cmd_benchmark(args) -> int:
         runs=args.runs, results=args.results, batch_size=args.batch_size,
         diffusion_inference=None if args.diffusion_inference == "ddpm" else args.diffusion_inference,
         workers=args.workers, overrides=dict(_parse_override(o) for o in args.set or []),
+        collect=not args.no_collect, rollouts=args.rollouts,
     )
     out = run_grid(settings)
     print((args.results / "table.md").read_text())
@@ -552,6 +553,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--results", type=Path, default=Path("benchmarks/results/grid"))
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="config overrides for every policy of this run")
+    p.add_argument("--rollouts", type=int, default=2, help="rollouts per song when songs must be collected first")
+    p.add_argument("--no-collect", action="store_true", help="fail instead of collecting songs the dataset lacks")
     p.set_defaults(func=_cmd_benchmark)
 
     p = sub.add_parser("leaderboard", help="submit, verify and render leaderboard entries")

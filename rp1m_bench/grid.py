@@ -38,6 +38,8 @@ class GridSettings:
     workers: int | None = None
     progress: bool = True
     overrides: dict = field(default_factory=dict)  # config overrides for every policy of this run
+    collect: bool = True  # collect the songs the dataset lacks first (the default expert), so one command suffices
+    rollouts: int = 2
 
     def inference(self, policy: str) -> str | None:
         return self.diffusion_inference if policy.startswith("dp") else None
@@ -176,11 +178,25 @@ def run_grid(settings: GridSettings) -> dict:
     from rp1m_bench.dataset import collection_info, episodes_table
     from rp1m_bench.music.splits import subsets
 
+    from rp1m_bench.errors import Rp1mError
+
     bad = [n for n in settings.songs if n not in subsets()]
     if bad:
-        from rp1m_bench.errors import Rp1mError
-
         raise Rp1mError(f"--songs must be nested subset sizes {list(subsets())}, got {bad}")
+    if settings.collect:
+        from rp1m_bench.dataset import DatasetMissing, collect, dataset_root
+        from rp1m_bench.music.splits import split_songs
+
+        wanted = split_songs("train", max(settings.songs))
+        try:
+            have = set(episodes_table(dataset_root(settings.root))["song_id"])
+        except DatasetMissing:
+            have = set()
+        if not set(wanted) <= have:
+            result = collect(wanted, settings.rollouts, root=settings.root, workers=settings.workers,
+                             progress=settings.progress)
+            if result.errors:
+                raise Rp1mError(f"collection failed for {len(result.errors)} songs: {next(iter(result.errors.values()))}")
     table = episodes_table(settings.root)
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
                "f1_mean": float(table["f1"].mean()),

@@ -28,7 +28,7 @@ fi
 stamp=.venv/.rp1m-installed
 want="$(sha1sum pyproject.toml | cut -d' ' -f1)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-  echo "bootstrap: installing rp1m-bench into .venv (first time: about a minute)"
+  echo "bootstrap: installing rp1m-bench into .venv (first time: a few minutes; lerobot brings torch)"
   log=.venv/install.log
   if ! { .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[rl,test]"; } >"$log" 2>&1 \
     || ! .venv/bin/python -c "import rp1m_bench.env, rp1m_bench.evaluation" >>"$log" 2>&1; then

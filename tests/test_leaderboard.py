@@ -150,3 +150,15 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     monkeypatch.setattr("rp1m_bench.train.train", no_training)
     again = grid.run_grid(settings)
     assert again["rows"] == rows
+
+
+def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
+    from rp1m_bench import grid
+    from rp1m_bench.dataset import episodes_table
+
+    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, root=tmp_path / "rp1m", rollouts=1,
+                                 runs=tmp_path / "runs", results=tmp_path / "results", batch_size=8, workers=1,
+                                 progress=False)
+    grid.run_grid(settings)
+    assert sorted(episodes_table(tmp_path / "rp1m")["song_id"]) == ["midi:m0#0", "midi:m1#0"]
+    assert (tmp_path / "results" / "table.md").exists()
