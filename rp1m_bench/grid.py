@@ -148,37 +148,23 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
 
 
 def plot(rows: list[dict], path: Path) -> Path:
-    import matplotlib
+    """Draws the table as F1 against the number of training songs, with the floors as levels."""
+    from rp1m_bench.leaderboard.render import plot_f1_vs_songs
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
-    for ax, split, title in ((axes[0], "id", "in-distribution"), (axes[1], "ood", "out-of-distribution")):
-        for policy in dict.fromkeys(r["policy"] for r in rows):
-            pts = sorted((r["songs"], r["f1"]) for r in rows if r["policy"] == policy and r["split"] == split and r["songs"])
-            floor = [r["f1"] for r in rows if r["policy"] == policy and r["split"] == split and not r["songs"]]
-            if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
-            elif floor:
-                ax.axhline(floor[0], linestyle="--", linewidth=1, color="grey" if policy == "none" else "silver",
-                           label=f"{policy} floor")
-        ax.set(xscale="log", xlabel="training songs", title=title)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("key-press F1")
-    axes[1].legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    series, floors = {}, {}
+    for r in rows:
+        if r["songs"]:
+            series.setdefault((r["policy"], r["split"]), []).append((r["songs"], r["f1"]))
+        else:
+            floors[(r["policy"], r["split"])] = r["f1"]
+    return plot_f1_vs_songs(series, path, floors)
 
 
 def run_grid(settings: GridSettings) -> dict:
     """Runs (or completes) the grid and writes table.md, table.json and f1_vs_songs.png; returns the table."""
     from rp1m_bench.dataset import collection_info, episodes_table
-    from rp1m_bench.music.splits import subsets
-
     from rp1m_bench.errors import Rp1mError
+    from rp1m_bench.music.splits import subsets
 
     bad = [n for n in settings.songs if n not in subsets()]
     if bad:

@@ -31,18 +31,27 @@ def leaderboard_rows(folder: Path) -> list[dict]:
     return sorted(rows, key=lambda r: -r["ood_f1"])
 
 
-def plot(rows: list[dict], path: Path) -> Path:
-    """Draws in-distribution and OOD F1 against the number of training songs, one line per policy."""
+def plot_f1_vs_songs(series: dict[tuple[str, str], list[tuple[int, float]]], path: Path,
+                     floors: dict[tuple[str, str], float] | None = None) -> Path:
+    """Draws F1 against training songs, one line per policy, in-distribution and OOD side by side.
+
+    `series` maps (policy, "id" | "ood") to (songs, F1) points; `floors` maps (actor, split) to a level.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
-    for ax, key, title in ((axes[0], "id_f1", "in-distribution"), (axes[1], "ood_f1", "out-of-distribution")):
-        for policy in sorted({r["policy"] for r in rows}):
-            pts = sorted((r["songs"], r[key]) for r in rows if r["policy"] == policy)
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
+    for ax, split, title in ((axes[0], "id", "in-distribution"), (axes[1], "ood", "out-of-distribution")):
+        for (policy, s), pts in series.items():
+            if s == split and pts:
+                pts = sorted(pts)
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
+        for (actor, s), level in (floors or {}).items():
+            if s == split:
+                ax.axhline(level, linestyle="--", linewidth=1, color="grey" if actor == "none" else "silver",
+                           label=f"{actor} floor")
         ax.set(xscale="log", xlabel="training songs", title=title)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("key-press F1")
@@ -51,6 +60,15 @@ def plot(rows: list[dict], path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot(rows: list[dict], path: Path) -> Path:
+    """Draws the leaderboard's submissions as F1 against their number of training songs."""
+    series: dict = {}
+    for r in rows:
+        series.setdefault((r["policy"], "id"), []).append((r["songs"], r["id_f1"]))
+        series.setdefault((r["policy"], "ood"), []).append((r["songs"], r["ood_f1"]))
+    return plot_f1_vs_songs(series, path)
 
 
 _PAGE = """<!doctype html>
