@@ -54,6 +54,10 @@ def plot_f1_vs_songs(series: dict[tuple[str, str], list[tuple[int, float]]], pat
                            label=f"{actor} floor")
         ax.set(xscale="log", xlabel="training songs", title=title)
         ax.grid(alpha=0.3)
+    counts = sorted({p[0] for pts in series.values() for p in pts})
+    for ax in axes:  # ticks at the nested subset sizes, not at powers of ten
+        ax.minorticks_off()
+        ax.set_xticks(counts, [str(n) for n in counts])
     axes[0].set_ylabel("key-press F1")
     axes[1].legend(frameon=False, fontsize=8)
     fig.tight_layout()
