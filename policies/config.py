@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,10 +33,6 @@ class PolicyConfig:
                 f"n_action_steps={self.n_action_steps} must be between 1 and horizon - n_obs_steps + 1 "
                 f"= {self.horizon - self.n_obs_steps + 1}"
             )
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.type in ("int", "float") and isinstance(value, bool):
-                raise ValueError(f"{f.name} must be a number, got {value!r}")
         self.betas = tuple(self.betas)
 
     def to_json(self) -> dict[str, Any]:
@@ -53,6 +49,8 @@ class PolicyConfig:
         for key, value in data.items():
             kind = known[key].type
             try:
+                if kind in ("int", "float") and isinstance(value, bool):
+                    raise ValueError
                 if kind == "int":
                     if isinstance(value, float) and not value.is_integer():
                         raise ValueError
@@ -85,7 +83,3 @@ def load_yaml(name: str) -> dict[str, Any]:
     if not path.exists():
         raise ValueError(f"no config file {path} for policy {name!r}")
     return yaml.safe_load(path.read_text()) or {}
-
-
-def default_field(value):
-    return field(default_factory=lambda: list(value))

@@ -205,7 +205,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             midi_dir: Path | None = None, progress: bool = True) -> CollectResult:
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably."""
     from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.evaluation.evaluator import _progress
+    from rp1m_bench.progress import progress_bar
     from rp1m_bench.parallel import fan_out
 
     if rollouts < 1:
@@ -234,7 +234,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             result.reused.append(s)
     tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None)
              for s in songs if s not in marks}
-    with _progress(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
+    with progress_bar(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
         for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address):
             if isinstance(out, Exception):
                 out = {"error": f"{song}: {out}"}

@@ -111,7 +111,7 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
 
     from rp1m_bench.dataset.collect import default_root
     from rp1m_bench.dataset.writer import create_writer
-    from rp1m_bench.evaluation.evaluator import _progress
+    from rp1m_bench.progress import progress_bar
 
     path = Path(path)
     try:
@@ -132,7 +132,7 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
     down = _key_down_fraction()
     errors, episodes, frames = {}, 0, 0
     try:
-        with _progress(progress, f"convert {len(names)} groups", len(names)) as advance:
+        with progress_bar(progress, f"convert {len(names)} groups", len(names)) as advance:
             for name in names:
                 try:
                     arrays = read_group(store[name], name)

@@ -81,7 +81,6 @@ class FrameStore:
         starts = np.r_[0, np.flatnonzero(np.diff(episode)) + 1]
         ends = np.r_[starts[1:], len(episode)]
         lengths = ends - starts
-        self.episode_ids = episode[starts]
         self._first = torch.as_tensor(np.repeat(starts, lengths), device=device)
         self._last = torch.as_tensor(np.repeat(ends - 1, lengths), device=device)
         self.device = device

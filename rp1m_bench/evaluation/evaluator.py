@@ -10,11 +10,13 @@ import zlib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.progress import progress_bar
 from rp1m_bench.evaluation import metrics
 from rp1m_bench.evaluation.actors import Actor, make_actor
 from rp1m_bench.music import Song, load_song
@@ -52,18 +54,21 @@ class Rollout:
         )
 
 
-def rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool = False) -> Rollout:
+def rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool = False,
+            on_step: Callable[[PianoEnv, int], None] | None = None, max_steps: int | None = None) -> Rollout:
     """Returns the episode of `actor` on the env's song (see `_rollout`), on one BLAS thread.
 
     Everything per step is small linear algebra, which extra BLAS threads only slow down.
+    `on_step(env, t)` runs after each step (rendering uses it); `max_steps` stops early.
     """
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1):
-        return _rollout(env, actor, seed, keep_observations)
+        return _rollout(env, actor, seed, keep_observations, on_step, max_steps)
 
 
-def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool) -> Rollout:
+def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool, on_step=None,
+             max_steps: int | None = None) -> Rollout:
     """Returns the episode of `actor` on the env's song; bad actions are repaired and counted.
 
     NaN entries take the previous action's value, and everything is clipped to the bounds, so an
@@ -74,7 +79,7 @@ def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool) ->
     low, high = spec.minimum, spec.maximum
     ts = env.reset(seed=seed)
     actor.reset(env, seed)
-    steps = song.n_steps
+    steps = song.n_steps if max_steps is None else min(song.n_steps, max_steps)
     actions = np.zeros((steps, len(low)))
     pressed = np.zeros((steps, 88), dtype=bool)
     sustain = np.zeros(steps, dtype=bool)
@@ -103,6 +108,8 @@ def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool) ->
         sustain[t] = env.sustain_activation
         rewards[t] = ts.reward
         fingering[t] = env.fingering
+        if on_step is not None:
+            on_step(env, t)
     return Rollout(song, seed, actions, pressed, sustain, rewards, fingering, observations, nonfinite, clipped)
 
 
@@ -188,7 +195,7 @@ def evaluate(
     """Returns per-song results (in the order of `song_ids`), spread over worker processes."""
     workers = min(workers or os.cpu_count() or 1, len(song_ids))
     results: dict[str, SongResult] = {}
-    with _progress(progress, f"eval {actor_spec}", len(song_ids)) as advance:
+    with progress_bar(progress, f"eval {actor_spec}", len(song_ids)) as advance:
         if workers <= 1:
             for song_id in song_ids:
                 results[song_id] = evaluate_song(actor_spec, song_id, seed, config, midi_dir)
@@ -206,28 +213,3 @@ def evaluate(
                     results[futures[future]] = future.result()
                     advance()
     return [results[s] for s in song_ids]
-
-
-class _progress:
-    """A rich progress bar over songs, or nothing when disabled."""
-
-    def __init__(self, enabled: bool, label: str, total: int) -> None:
-        self.enabled, self.label, self.total = enabled, label, total
-
-    def __enter__(self):
-        if not self.enabled:
-            return lambda: None
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        self._bar = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), console=Console(stderr=True),
-        )
-        self._bar.__enter__()
-        task = self._bar.add_task(self.label, total=self.total)
-        return lambda: self._bar.advance(task)
-
-    def __exit__(self, *exc) -> None:
-        if self.enabled:
-            self._bar.__exit__(*exc)

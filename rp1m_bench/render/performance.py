@@ -76,18 +76,17 @@ def make_renderer(model, width: int, height: int):
 def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, width: int = 640,
            height: int = 360, camera: str = "piano/back", max_steps: int | None = None,
            midi_dir=None, progress: bool = True) -> Performance:
-    """Plays `actor_spec` on `song_id` and returns the performance (frames too, when it can render)."""
-    from threadpoolctl import threadpool_limits
-
+    """Plays `actor_spec` on `song_id` with the shared evaluator's rollout and returns the performance
+    (frames too, when it can render)."""
     from rp1m_bench.env import EnvConfig, PianoEnv
     from rp1m_bench.evaluation import metrics
     from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.evaluation.evaluator import song_seed
+    from rp1m_bench.evaluation.evaluator import rollout, song_seed
     from rp1m_bench.music import load_song
+    from rp1m_bench.progress import progress_bar
 
     song = load_song(song_id, midi_dir=midi_dir)
     env = PianoEnv(song, EnvConfig())
-    actor = make_actor(actor_spec)
     steps = song.n_steps if max_steps is None else min(song.n_steps, max_steps)
     episode_seed = song_seed(seed, song_id)
     renderer, frame_error = None, None
@@ -98,23 +97,14 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
             frame_error = str(exc)
     scene = env.scene
     colours = env.model.geom_rgba[scene.key_geom].copy()
-    out = Performance(
-        song.id, actor_spec, episode_seed, song.notes[:steps], song.sustain[:steps],
-        np.zeros((steps, 88), bool), np.zeros(steps, bool), np.full((steps, 10), -1, np.int64),
-        np.zeros((steps, 10, 3)), np.zeros((88, 3)), song.control_timestep, frame_error=frame_error,
-    )
-    bar = _bar(progress, f"render {song_id}" if renderer else f"play {song_id}", steps)
-    low, high = env.action_spec().minimum, env.action_spec().maximum
-    with threadpool_limits(limits=1):
-        ts = env.reset(seed=episode_seed)
-        actor.reset(env, episode_seed)
-        out.key_positions = env.data.geom_xpos[scene.key_geom] + scene.key_press_offset  # as the OT reward
-        for t in range(steps):
-            action = np.clip(np.nan_to_num(np.asarray(actor.act(ts.observation), dtype=np.float64)), low, high)
-            ts = env.step(action)
-            out.pressed[t], out.sustain[t] = env.key_activation, env.sustain_activation
-            out.fingering[t] = env.fingering
-            out.fingertips[t] = env.data.site_xpos[scene.fingertip_site]
+    env.reset(seed=episode_seed)
+    key_positions = env.data.geom_xpos[scene.key_geom] + scene.key_press_offset  # at rest, as the OT reward
+    fingertips, images = np.zeros((steps, 10, 3)), []
+
+    label = f"render {song_id}" if renderer else f"play {song_id}"
+    with progress_bar(progress, label, steps) as advance:
+        def after_step(env: PianoEnv, t: int) -> None:
+            fingertips[t] = env.data.site_xpos[scene.fingertip_site]
             if renderer is not None:
                 rgba = colours.copy()
                 due, down = song.notes[t], env.key_activation
@@ -123,25 +113,19 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
                 rgba[~down & due] = DUE_MISSED
                 env.model.geom_rgba[scene.key_geom] = rgba
                 renderer.update_scene(env.data, camera=camera)
-                out.frames.append(renderer.render().copy())
-            bar()
-    env.model.geom_rgba[scene.key_geom] = colours
-    if renderer is not None:
-        renderer.close()
+                images.append(renderer.render().copy())
+            advance()
+
+        try:
+            episode = rollout(env, make_actor(actor_spec), episode_seed, on_step=after_step, max_steps=steps)
+        finally:
+            env.model.geom_rgba[scene.key_geom] = colours
+            if renderer is not None:
+                renderer.close()
+    out = Performance(
+        song.id, actor_spec, episode_seed, song.notes[:steps], song.sustain[:steps], episode.pressed,
+        episode.sustain, episode.fingering, fingertips, key_positions, song.control_timestep,
+        frames=images, frame_error=frame_error,
+    )
     out.metrics = metrics.episode_metrics(out.pressed, out.notes, out.sustain, out.sustain_due, song.control_timestep)
     return out
-
-
-def _bar(enabled: bool, label: str, total: int):
-    if not enabled:
-        return lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, desc=label, unit="step")
-
-    def advance() -> None:
-        bar.update(1)
-        if bar.n >= total:
-            bar.close()
-
-    return advance
