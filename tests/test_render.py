@@ -73,7 +73,9 @@ def test_figures_from_python(song_dir):
     assert notes and all(n["finger"] is None or 0 <= n["finger"] < 10 for n in notes)
     for fig in (piano_roll(perf), fingering_figure(perf)):
         assert fig.axes and fig.axes[0].get_title()
-    # the piano roll's colours are the three outcomes, step by step
-    due, down = perf.notes, perf.pressed
-    assert int((due & down).sum() + (due & ~down).sum()) == int(due.sum())
-    assert np.isclose(perf.metrics["f1"], perf.metrics["f1"])
+    # a recorded performance is the evaluator's episode: same seed, same presses, same F1
+    from rp1m_bench.evaluation.evaluator import evaluate_song
+
+    full = record("midi:tune#0", "expert", frames=False, midi_dir=song_dir, progress=False)
+    assert full.metrics["f1"] == evaluate_song("expert", "midi:tune#0", midi_dir=song_dir).metrics["f1"]
+    np.testing.assert_array_equal(full.pressed[:STEPS], perf.pressed)
