@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+from scipy.optimize import least_squares
 
 from rp1m_bench.env.scene import Scene
 
@@ -77,27 +78,36 @@ class HandKinematics:
         weights: np.ndarray,
         u0: np.ndarray,
         iterations: int = 8,
-        damping: float = 1e-4,
         prior: dict[int, tuple[float, float]] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Returns (actuator targets, fingertip error (5, 3)) putting each fingertip in its box.
 
         Fingertip f should lie within [lower[f], upper[f]] (per coordinate; equal bounds for an
-        exact point). Damped least squares from u0, weighted per coordinate (5, 3); `prior`
-        {actuator: (value, weight)} pulls those actuators softly toward the values.
+        exact point), weighted per coordinate (5, 3); `prior` {actuator: (value, weight)} pulls
+        those actuators softly toward the values. Bounded trust-region least squares (scipy's
+        "trf") from u0, at most `iterations` evaluations: unlike damped least squares clipped to
+        the joint limits, it does not stall when a joint reaches its limit (a stretched hand).
         """
-        u = np.clip(u0.copy(), self.low, self.high)
         w = np.asarray(weights, dtype=float).ravel()
-        pull = np.zeros(N_HAND_ACTUATORS)
-        anchor = np.zeros(N_HAND_ACTUATORS)
-        for i, (value, weight) in (prior or {}).items():
-            pull[i], anchor[i] = weight, value
-        for _ in range(iterations):
+        pulled = sorted((prior or {}).keys())
+        anchor = np.array([prior[i][0] for i in pulled])
+        pull = np.array([prior[i][1] for i in pulled])
+        prior_rows = np.zeros((len(pulled), N_HAND_ACTUATORS))
+        prior_rows[np.arange(len(pulled)), pulled] = pull
+
+        def residual(u):
             tips = self.fingertips(u)
-            err = (np.clip(tips, lower, upper) - tips).ravel()
+            r = (tips - np.clip(tips, lower, upper)).ravel() * w
+            return np.concatenate([r, pull * (u[pulled] - anchor)])
+
+        def jacobian(u):
+            tips = self.fingertips(u)
             jac = self.jacobian() * w[:, None]
-            lhs = jac.T @ jac + np.diag(damping + pull)
-            step = np.linalg.solve(lhs, jac.T @ (err * w) + pull * (anchor - u))
-            u = np.clip(u + step, self.low, self.high)
+            jac[((tips > lower) & (tips < upper)).ravel()] = 0.0  # inside its box: no pull
+            return np.vstack([jac, prior_rows])
+
+        start = np.clip(u0, self.low, self.high)
+        u = least_squares(residual, start, jac=jacobian, bounds=(self.low, self.high), method="trf",
+                          max_nfev=iterations).x
         tips = self.fingertips(u)
         return u, np.clip(tips, lower, upper) - tips

@@ -19,7 +19,7 @@ from rp1m_bench.experts.tracker import ServoTracker
 # Geometry of the robopianist piano (metres, world frame; x runs along the keys toward the
 # player, the black keys end at x = 0.015 and their tops are at z = 0.035). The fingertip site
 # sits about 1 cm above the finger pad.
-PRESS_DEPTH = 0.012  # target below the key's press point: the key bottoms out past threshold
+PRESS_DEPTH = 0.004  # target below the key top: firm enough to hold the key past threshold
 HOVER_Z = 0.062  # idle fingertip sites at least this high: the pads clear the black keys
 WHITE_X_RANGE = (0.038, 0.07)  # press white keys in front of the black keys (which end at 0.015)
 BLACK_X_RANGE = (-0.04, 0.008)  # anywhere along a black key, short of its front edge
@@ -133,6 +133,30 @@ class PlannedExpert:
             weights[f] = HOVER_WEIGHTS
         return lower, upper, weights, set(playing)
 
+    def _solve_hand(self, t: int, hand: int, boxes, u0: np.ndarray) -> tuple[np.ndarray, set[int]]:
+        """Returns one hand's actuator targets at step t and the pressing fingers it left out.
+
+        Warm-started from the last step's solution. Solving a stretch the warm start cannot reach
+        from the neutral pose instead was tried: it plays more of the notes but strikes more
+        neighbours, and scored lower.
+        """
+        kin = self._kin[hand]
+        tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
+        sl = slice(5 * hand, 5 * hand + 5)
+        prior = {TX: (tx, TX_PRIOR)}
+
+        def far_fingers(lower, upper, weights, playing, start, iterations):
+            uh, err = kin.solve(lower[sl], upper[sl], weights[sl], start, iterations=iterations, prior=prior)
+            return uh, {f for f in playing if f // 5 == hand and abs(err[f % 5, 1]) > MAX_MISS}
+
+        lower, upper, weights, playing = boxes
+        uh, far = far_fingers(lower, upper, weights, playing, u0, self.ik_iterations * (3 if t == 0 else 1))
+        if not far:
+            return uh, set()
+        lower, upper, weights, _ = self._finger_boxes(t, far)
+        uh, _ = far_fingers(lower, upper, weights, playing - far, u0, self.ik_iterations)
+        return uh, far
+
     def _solve_targets(self, song) -> np.ndarray:
         """Returns (T, 38) actuator targets: the IK solution of every step's fingertip boxes.
 
@@ -143,28 +167,14 @@ class PlannedExpert:
         out = np.zeros((steps, 2 * N_HAND_ACTUATORS))
         u = [np.zeros(N_HAND_ACTUATORS), np.zeros(N_HAND_ACTUATORS)]
         self.skipped = 0
+        self.skipped_keys = np.zeros((steps, 88), dtype=bool)  # notes the IK left out
         for t in range(steps):
-            skip: set[int] = set()
-            for attempt in range(2):
-                lower, upper, weights, playing = self._finger_boxes(t, skip)
-                solved = []
-                for hand, kin in enumerate(self._kin):
-                    tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
-                    sl = slice(5 * hand, 5 * hand + 5)
-                    iters = self.ik_iterations * (3 if t == 0 else 1)
-                    solved.append(
-                        kin.solve(
-                            lower[sl], upper[sl], weights[sl], u[hand], iterations=iters,
-                            prior={TX: (tx, TX_PRIOR)},
-                        )
-                    )
-                errors = np.concatenate([e for _, e in solved])
-                far = {f for f in playing if np.abs(errors[f, 1]) > MAX_MISS}
-                if not far or attempt == 1:
-                    break
-                skip |= far
-            self.skipped += len(skip)
-            for hand, (uh, _) in enumerate(solved):
+            boxes = self._finger_boxes(t, set())
+            for hand, kin in enumerate(self._kin):
+                uh, skip = self._solve_hand(t, hand, boxes, u[hand])
+                self.skipped += len(skip)
+                for k in np.flatnonzero(np.isin(self.plan.finger_of_key[t], list(skip))):
+                    self.skipped_keys[t, k] = True
                 u[hand] = uh
                 out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = uh
         return out
