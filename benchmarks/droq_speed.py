@@ -18,6 +18,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from rp1m_bench import precision
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
 from rp1m_bench.experts.droq.networks import Actor
 
@@ -91,12 +92,18 @@ def main() -> None:
     c = DroQConfig.load()
     obs_dim, act_dim, b = 1144, 39, c.batch_size
     batch = (torch.rand(b, obs_dim), torch.rand(b, act_dim) * 2 - 1, torch.rand(b), torch.rand(b, obs_dim), torch.ones(b))
+    fp32, bf16 = (DroQConfig.load(overrides={"precision": p}) for p in ("fp32", "bf16"))
     naive = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)
-    fused = time_updates(DroQ(obs_dim, act_dim, c), batch, args.updates)
+    fused = time_updates(DroQ(obs_dim, act_dim, fp32), batch, args.updates)
+    mixed = time_updates(DroQ(obs_dim, act_dim, bf16), batch, args.updates)
     naive2 = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)  # interleaved repeat
-    print(f"torch {torch.__version__}, {args.threads} threads, batch {b}, obs {obs_dim}, action {act_dim}")
-    print(f"update, naive (one net per critic): {min(naive, naive2):7.1f} ms")
-    print(f"update, fused ensemble (ours):      {fused:7.1f} ms   ({min(naive, naive2) / fused:.2f}x)")
+    fused2 = time_updates(DroQ(obs_dim, act_dim, fp32), batch, args.updates)
+    naive, fused = min(naive, naive2), min(fused, fused2)
+    print(f"torch {torch.__version__}, {args.threads} threads, batch {b}, obs {obs_dim}, action {act_dim}, "
+          f"AMX: {precision.cpu_has_amx()}, precision auto -> {precision.resolve('auto')}")
+    print(f"update, naive fp32 (one net per critic): {naive:7.1f} ms")
+    print(f"update, fused ensemble fp32:             {fused:7.1f} ms   ({naive / fused:.2f}x)")
+    print(f"update, fused ensemble bf16 autocast:    {mixed:7.1f} ms   ({naive / mixed:.2f}x)")
 
     from rp1m_bench.experts.droq.train import train_specialist
 
@@ -106,7 +113,7 @@ def main() -> None:
         result = train_specialist("music21:bach/bwv66.6#0", args.loop_steps, Path(tmp), DroQConfig.load(overrides=overrides),
                                   eval_every=10**9, checkpoint_every=10**9, wandb_mode="disabled", progress=False)
         wall = time.perf_counter() - t0
-    print(f"training loop: {result.env_steps_per_second:.0f} env steps/s over {args.loop_steps} steps "
+    print(f"training loop ({precision.resolve(c.precision)}): {result.env_steps_per_second:.0f} env steps/s over {args.loop_steps} steps "
           f"(one update per {c.update_interval} steps after a 200-step warm-up; {wall:.0f} s in all)")
     print(f"ratio to the paper's 106 env steps/s: {result.env_steps_per_second / 106:.2f}")
 

@@ -1,7 +1,7 @@
 """Policy speed on this CPU, side by side in one run: training samples/s and acting latency.
 
 Training: forward + backward + optimiser step at the paper's batch size (or --batch), paper-size
-networks, on the given threads. Acting: ms per executed action on one core for 20 Hz control
+networks, on the given threads, in float32 and with bfloat16 autocast (`rp1m_bench.precision`). Acting: ms per executed action on one core for 20 Hz control
 (budget 50 ms) = one chunk's prediction / n_action_steps, averaged over an episode's worth of
 chunks; diffusion in DDPM-100 (the paper's mode) and DDIM-10 (the fast mode).
 
@@ -18,6 +18,7 @@ from pathlib import Path
 import torch
 
 from policies import REGISTRY, make_config, make_policy
+from rp1m_bench import precision
 from policies.normalizer import Normalizer
 
 
@@ -28,7 +29,7 @@ def build(name: str):
     return policy, config
 
 
-def training_rate(name: str, steps: int, batch: int | None) -> tuple[float, int]:
+def training_rate(name: str, steps: int, batch: int | None, mode: str = "fp32") -> tuple[float, int]:
     policy, config = build(name)
     b = batch or config.batch_size
     obs = torch.rand(b, config.n_obs_steps, 1144) * 2 - 1
@@ -38,7 +39,8 @@ def training_rate(name: str, steps: int, batch: int | None) -> tuple[float, int]
     policy.train()
 
     def step():
-        loss, _ = policy.compute_loss(obs, actions)
+        with precision.autocast(mode):
+            loss, _ = policy.compute_loss(obs, actions)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -77,17 +79,20 @@ def main() -> None:
     for name in sorted(REGISTRY):
         torch.set_num_threads(args.threads)
         rate, batch = training_rate(name, args.steps, args.batch)
+        rate_bf16, _ = training_rate(name, args.steps, args.batch, "bf16")
         torch.set_num_threads(1)
         modes = ["ddpm-100", "ddim-10"] if name.startswith("dp") else [None]
         for mode in modes:
             ms = action_latency_ms(name, mode, args.chunks if mode != "ddpm-100" else max(2, args.chunks // 5))
             rows.append({"policy": name, "params_M": round(sum(p.numel() for p in build(name)[0].parameters()) / 1e6, 2),
                          "train_batch": batch, "train_samples_per_s": round(rate, 1),
+                         "train_samples_per_s_bf16": round(rate_bf16, 1), "bf16_speedup": round(rate_bf16 / rate, 2),
                          "inference": mode or "-", "ms_per_action_1_core": round(ms, 2),
                          "real_time_20hz": ms <= 50.0})
             print(json.dumps(rows[-1]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"threads_training": args.threads, "rows": rows}, indent=2) + "\n")
+    args.out.write_text(json.dumps({"threads_training": args.threads, "amx": precision.cpu_has_amx(),
+                                    "torch": torch.__version__, "rows": rows}, indent=2) + "\n")
 
 
 if __name__ == "__main__":

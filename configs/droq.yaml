@@ -15,3 +15,4 @@ buffer_size: 1000000
 warmup_steps: 5000
 update_interval: 2          # one gradient update every 2 environment steps
 tau: 0.05                   # target network EMA
+precision: auto             # bf16 matmuls (float32 weights) where the CPU has AMX; fp32 otherwise

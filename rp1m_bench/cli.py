@@ -313,7 +313,8 @@ def _cmd_train(args) -> int:
         out=args.out or Path(f"runs/{args.policy}-{args.songs}-s{args.seed}"), root=args.root,
         repo_id=args.repo_id, min_f1=args.min_f1, overrides=overrides, batch_size=args.batch_size,
         eval_every=args.eval_every, eval_songs=args.eval_songs, eval_workers=args.workers,
-        wandb_mode=args.wandb_mode, device=args.device, progress=not args.json,
+        wandb_mode=args.wandb_mode, device=args.device, precision=args.precision,
+        progress=not args.json,
     )
     result = train(settings)
     evals = [h for h in result.history if "eval_f1" in h]
@@ -538,6 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="evaluation processes")
     p.add_argument("--wandb-mode", choices=("offline", "online", "disabled"), default="offline")
     p.add_argument("--device", default="auto", help="auto, cpu or cuda")
+    p.add_argument("--precision", default="auto", choices=["auto", "fp32", "bf16"],
+                   help="bf16: matmuls in bfloat16 (autocast); auto picks it on AMX CPUs and CUDA")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_train)
 

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 from safetensors.torch import load_file
 
+from rp1m_bench import precision
 from rp1m_bench.errors import Rp1mError
 
 
@@ -40,6 +41,7 @@ class TrainSettings:
     log_every: int = 50
     wandb_mode: str = "offline"
     device: str = "auto"
+    precision: str = "auto"  # bf16 autocast where matmuls are fast in it (AMX CPUs, CUDA), else fp32
     progress: bool = True
 
     def config_overrides(self) -> dict:
@@ -129,6 +131,10 @@ def train(settings: TrainSettings) -> TrainResult:
     from rp1m_bench.dataset.frames import FrameStore, Horizons
 
     device = pick_device(settings.device)
+    try:
+        precision.resolve(settings.precision, device)
+    except ValueError as exc:
+        raise Rp1mError(f"--precision: {exc}") from None
     config = make_config(settings.policy, settings.config_overrides())
     songs, episodes, dataset_id = training_episodes(settings)
     out = Path(settings.out)
@@ -230,7 +236,8 @@ def train(settings: TrainSettings) -> TrainResult:
     while step < settings.steps:
         index = torch.randint(0, len(store), (config.batch_size,), generator=generator).to(device)
         obs, actions = policy.training_batch(store.batch(index))
-        loss, logs = policy.compute_loss(obs, actions)
+        with precision.autocast(settings.precision, device):
+            loss, logs = policy.compute_loss(obs, actions)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if config.grad_clip_norm > 0:

@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
+from rp1m_bench import precision
 from rp1m_bench.experts.droq.networks import Actor, QEnsemble
 
 
@@ -33,6 +34,7 @@ class DroQConfig:
     warmup_steps: int = 5000
     update_interval: int = 2
     tau: float = 0.05
+    precision: str = "auto"  # "bf16" matmuls (autocast) where the CPU has AMX, else "fp32"
 
     @classmethod
     def load(cls, path: Path | None = None, overrides: dict | None = None) -> "DroQConfig":
@@ -49,6 +51,7 @@ class DroQConfig:
             raise ValueError(f"unknown DroQ config keys {unknown}; known: {sorted(known)}")
         if data.get("activation", "gelu") != "gelu":
             raise ValueError("only activation: gelu is implemented")
+        precision.resolve(data.get("precision", "auto"))  # rejects unknown values
         return cls(**data)
 
     def to_json(self) -> dict:
@@ -72,6 +75,7 @@ class DroQ:
         self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=c.temperature_lr)
         self._critic_params = list(self.critic.parameters())
         self._target_params = list(self.target_critic.parameters())
+        self.precision = precision.resolve(c.precision)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
@@ -83,19 +87,22 @@ class DroQ:
         """One gradient step of critic, actor and temperature on a batch of tensors."""
         c = self.config
         alpha = self.log_alpha.exp().detach()
-        with torch.no_grad():
+        mixed = lambda: precision.autocast(self.precision)  # noqa: E731  (networks return float32)
+        with torch.no_grad(), mixed():
             next_act, next_logp = self.actor(next_obs)
             next_q = self.target_critic(next_obs, next_act).min(dim=0).values
-            target = rew + c.discount * discount * (next_q - alpha * next_logp)
-        q = self.critic(obs, act)
+        target = rew + c.discount * discount * (next_q - alpha * next_logp)
+        with mixed():
+            q = self.critic(obs, act)
         critic_loss = F.mse_loss(q, target.expand_as(q), reduction="none").mean(dim=1).sum()
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
 
-        new_act, logp = self.actor(obs)
         self.critic.requires_grad_(False)
-        q_pi = self.critic(obs, new_act).mean(dim=0)
+        with mixed():
+            new_act, logp = self.actor(obs)
+            q_pi = self.critic(obs, new_act).mean(dim=0)
         self.critic.requires_grad_(True)
         actor_loss = (alpha * logp - q_pi).mean()
         self.actor_opt.zero_grad(set_to_none=True)

@@ -40,13 +40,13 @@ class QEnsemble(nn.Module):
         """Returns (n, B) Q-values."""
         x = torch.cat([obs, act], dim=-1).unsqueeze(0).expand(self.n, -1, -1)
         for layer, w, b in zip(self.layers, self.norm_weight, self.norm_bias):
-            x = layer(x)
+            x = layer(x).float()  # under autocast only the matmuls run in bfloat16
             if self.dropout > 0:
                 x = F.dropout(x, self.dropout, self.training)
             if self.layer_norm:
                 x = F.layer_norm(x, x.shape[-1:]) * w + b
             x = F.gelu(x)
-        return self.head(x).squeeze(-1)
+        return self.head(x).float().squeeze(-1)
 
 
 class Actor(nn.Module):
@@ -65,10 +65,10 @@ class Actor(nn.Module):
     def forward(self, obs: torch.Tensor, deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         """Returns (action in [-1, 1], its log-probability)."""
         h = self.body(obs)
-        mean = self.mean(h)
+        mean = self.mean(h).float()  # the distribution in float32, also under autocast
         if deterministic:
             return torch.tanh(mean), torch.zeros(mean.shape[:-1])
-        log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        log_std = self.log_std(h).float().clamp(LOG_STD_MIN, LOG_STD_MAX)
         std = log_std.exp()
         pre = mean + std * torch.randn_like(mean)
         action = torch.tanh(pre)
