@@ -91,3 +91,20 @@ def test_specialists_fan_out_over_ray(tmp_path):
     assert set(results) == set(songs)
     for song, result in results.items():
         assert result["steps"] == 40 and 0.0 <= result["f1"] <= 1.0, result
+
+
+def test_sparse_dropout_matches_bernoulli_dropout():
+    """Same drop rate as F.dropout, independent per element, same scaling, off in eval."""
+    from rp1m_bench.experts.droq.networks import sparse_dropout
+
+    torch.manual_seed(0)
+    x = torch.ones(400, 1000)
+    y = sparse_dropout(x, 0.01)
+    dropped = (y == 0).float()
+    assert dropped.mean().item() == pytest.approx(0.01, abs=0.0006)  # 400k draws: sd 0.00016
+    assert y[y != 0].unique().tolist() == [pytest.approx(1 / 0.99)]
+    # independence: the drop rate of an element does not depend on its neighbour's fate
+    left, right = dropped[:, :-1].flatten(), dropped[:, 1:].flatten()
+    assert right[left == 1].mean().item() == pytest.approx(0.01, abs=0.006)
+    assert sparse_dropout(x, 0.3).eq(0).float().mean().item() == pytest.approx(0.3, abs=0.005)
+    assert torch.equal(sparse_dropout(x, 0.01, training=False), x)

@@ -11,6 +11,23 @@ from torch.nn import functional as F
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
+def sparse_dropout(x: torch.Tensor, p: float, training: bool = True) -> torch.Tensor:
+    """Dropout with exactly F.dropout's distribution, drawing ~p·n random numbers instead of n.
+
+    Each element is dropped independently with probability p: hitting K ~ Poisson(−n·ln(1−p))
+    uniformly drawn positions misses a given element with probability exp(ln(1−p)) = 1 − p,
+    independently across elements (Poisson splitting). For DroQ's p = 0.01 the mask costs ~1% of
+    the random numbers; CPU random generation was a sixth of an update.
+    """
+    if not training or p == 0.0:
+        return x
+    n = x.numel()
+    hits = int(torch.poisson(torch.tensor(-n * math.log1p(-p))).item())
+    keep = torch.full((n,), 1.0 / (1.0 - p), dtype=x.dtype)
+    keep[torch.randint(0, n, (hits,))] = 0.0
+    return x * keep.view_as(x)
+
+
 class EnsembleLinear(nn.Module):
     """`n` independent linear layers applied in one batched matmul: (n, B, in) -> (n, B, out)."""
 
@@ -40,11 +57,11 @@ class QEnsemble(nn.Module):
         """Returns (n, B) Q-values."""
         x = torch.cat([obs, act], dim=-1).unsqueeze(0).expand(self.n, -1, -1)
         for layer, w, b in zip(self.layers, self.norm_weight, self.norm_bias):
-            x = layer(x).float()  # under autocast only the matmuls run in bfloat16
+            x = layer(x)  # bfloat16 under autocast, and so stays until the head
             if self.dropout > 0:
-                x = F.dropout(x, self.dropout, self.training)
+                x = sparse_dropout(x, self.dropout, self.training)
             if self.layer_norm:
-                x = F.layer_norm(x, x.shape[-1:]) * w + b
+                x = F.layer_norm(x, x.shape[-1:]) * w.to(x.dtype) + b.to(x.dtype)
             x = F.gelu(x)
         return self.head(x).float().squeeze(-1)
 
