@@ -1,7 +1,7 @@
 """F1 and CPU cost of each expert on a fixed song sample, as a table.
 
 Usage: .venv/bin/python benchmarks/experts.py [--split id|train|ood] [--subset N] [--actors expert none random]
-       [--workers 2] [--json out.json]
+       [--workers 2] [--json out.json] [--plot out.png]
 The default sample is the 12 in-distribution songs. CPU-seconds are the actor's and the
 simulation's, per 550-step chunk (shorter songs are scaled up to 550 steps).
 """
@@ -34,6 +34,27 @@ def summarise(results) -> dict:
     }
 
 
+def plot_distribution(per_song: dict[str, list[dict]], path: str, title: str) -> None:
+    """Writes a histogram of per-chunk F1 for each actor, with the paper's 0.75 line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    bins = np.linspace(0, 1, 41)
+    for actor, rows in per_song.items():
+        f1 = [r["f1"] for r in rows if "error" not in r]
+        ax.hist(f1, bins=bins, alpha=0.6, label=f"{actor} (median {np.median(f1):.3f}, n={len(f1)})")
+    ax.axvline(0.75, color="k", ls="--", lw=1)
+    ax.text(0.755, ax.get_ylim()[1] * 0.9, "paper: 79% of\nspecialists ≥ 0.75", fontsize=8)
+    ax.set(xlabel="key-press F1 per chunk", ylabel="chunks", title=title)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--split", default="id")
@@ -42,6 +63,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--disable-fingers", default="")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--plot", default=None, help="write a per-chunk F1 histogram PNG here")
     args = parser.parse_args()
     from rp1m_bench.env import EnvConfig, parse_fingers
 
@@ -58,6 +80,8 @@ def main() -> None:
     print(f"{'actor':10s} " + " ".join(f"{c:>14s}" for c in cols))
     for actor, row in rows.items():
         print(f"{actor:10s} " + " ".join(f"{row[c]:14.3f}" for c in cols))
+    if args.plot:
+        plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"summary": rows, "songs": per_song, "split": args.split, "subset": args.subset}, f, indent=2)
