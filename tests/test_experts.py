@@ -55,3 +55,24 @@ def test_ik_reaches_a_key():
     weights = np.ones((5, 3))
     u, err = kin.solve(lower, upper, weights, np.zeros(19), iterations=20)
     assert np.abs(err[1]).max() < 0.003
+
+
+def test_ik_stretches_an_octave_between_thumb_and_little_finger():
+    """Thumb and little finger on keys an octave apart (C4, C5: 16.5 cm), from the neutral pose.
+
+    The stretch puts joints on their limits; a solver that clips its steps to the limits (the
+    earlier damped least squares) stalls there, 1-3 cm off. The bounded trust-region one reaches.
+    """
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    kin = HandKinematics(env.scene, 0)
+    kin.set_base(env.data.qpos)
+    points = env.data.geom_xpos[env.scene.key_geom] + env.scene.key_press_offset
+    tips = kin.fingertips(np.zeros(19))
+    lower, upper = tips - 1.0, tips + 1.0  # other fingers: anywhere
+    for finger, key in ((0, 39), (4, 51)):  # C4 and C5, right hand
+        target = points[key] + np.array([0.015, 0.0, -0.004])
+        lower[finger] = upper[finger] = target
+    u, err = kin.solve(lower, upper, np.ones((5, 3)), np.zeros(19), iterations=40)
+    assert np.abs(err[[0, 4], 1]).max() < 0.004, err
+    assert np.all(u >= kin.low) and np.all(u <= kin.high)
