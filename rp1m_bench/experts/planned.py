@@ -145,16 +145,15 @@ class PlannedExpert:
         sl = slice(5 * hand, 5 * hand + 5)
         prior = {TX: (tx, TX_PRIOR)}
 
-        def far_fingers(lower, upper, weights, playing, start, iterations):
-            uh, err = kin.solve(lower[sl], upper[sl], weights[sl], start, iterations=iterations, prior=prior)
-            return uh, {f for f in playing if f // 5 == hand and abs(err[f % 5, 1]) > MAX_MISS}
+        def solve(lower, upper, weights, iterations):
+            return kin.solve(lower[sl], upper[sl], weights[sl], u0, iterations=iterations, prior=prior)
 
         lower, upper, weights, playing = boxes
-        uh, far = far_fingers(lower, upper, weights, playing, u0, self.ik_iterations * (3 if t == 0 else 1))
-        if not far:
-            return uh, set()
-        lower, upper, weights, _ = self._finger_boxes(t, far)
-        uh, _ = far_fingers(lower, upper, weights, playing - far, u0, self.ik_iterations)
+        uh, err = solve(lower, upper, weights, self.ik_iterations * (3 if t == 0 else 1))
+        far = {f for f in playing if f // 5 == hand and abs(err[f % 5, 1]) > MAX_MISS}
+        if far:  # those fingers hover instead; solve again without them
+            lower, upper, weights, _ = self._finger_boxes(t, far)
+            uh, _ = solve(lower, upper, weights, self.ik_iterations)
         return uh, far
 
     def _solve_targets(self, song) -> np.ndarray:
@@ -166,15 +165,12 @@ class PlannedExpert:
         steps = song.n_steps
         out = np.zeros((steps, 2 * N_HAND_ACTUATORS))
         u = [np.zeros(N_HAND_ACTUATORS), np.zeros(N_HAND_ACTUATORS)]
-        self.skipped = 0
-        self.skipped_keys = np.zeros((steps, 88), dtype=bool)  # notes the IK left out
+        self.skipped_keys = np.zeros((steps, 88), dtype=bool)  # planned notes the IK left out
         for t in range(steps):
             boxes = self._finger_boxes(t, set())
-            for hand, kin in enumerate(self._kin):
-                uh, skip = self._solve_hand(t, hand, boxes, u[hand])
-                self.skipped += len(skip)
-                for k in np.flatnonzero(np.isin(self.plan.finger_of_key[t], list(skip))):
-                    self.skipped_keys[t, k] = True
+            for hand in (0, 1):
+                uh, left_out = self._solve_hand(t, hand, boxes, u[hand])
+                self.skipped_keys[t] |= np.isin(self.plan.finger_of_key[t], list(left_out))
                 u[hand] = uh
                 out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = uh
         return out
