@@ -60,8 +60,11 @@ def test_collection_is_a_lerobot_dataset_with_rp1m_metadata(dataset_root):
     summary = song_summary(dataset_root)
     assert summary[SONGS[0]]["episodes"] == 2
     assert summary[SONGS[0]]["f1_mean"] == pytest.approx(table["f1"][:2].mean())
-    best = episodes_above(float(table["f1"].max()), dataset_root)
-    assert best == [int(table["episode_index"][table["f1"].idxmax()])]
+    top = float(table["f1"].max())  # two rollouts of a short song can tie
+    best = episodes_above(top, dataset_root)
+    assert best and best == [int(i) for i, f in zip(table["episode_index"], table["f1"]) if f >= top]
+    assert episodes_above(top + 1e-9, dataset_root) == []
+    assert episodes_above(0.0, dataset_root, songs=[SONGS[1]]) == [2, 3]
 
 
 def test_frames_replay_in_the_environment(dataset_root, songs_dir):
