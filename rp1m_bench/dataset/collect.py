@@ -153,6 +153,12 @@ def _prepare_root(root: Path) -> None:
         )
 
 
+# Size of each merged data file. aggregate_datasets appends every shard to the open file by
+# rewriting it, so the merge is quadratic in the file size: 150 shards took 305 s into lerobot's
+# default 100 MB files and 63 s into 10 MB ones (8 files for 76k frames).
+MERGED_FILE_MB = 10.0
+
+
 def _is_complete(root: Path, request: Request) -> bool:
     try:
         info = json.loads((root / COLLECTION_FILE).read_text())
@@ -167,7 +173,7 @@ def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks
 
     tmp = root.with_name(f".{root.name}.merging-{uuid.uuid4().hex[:8]}")
     aggregate_datasets(repo_ids=[repo_id] * len(shards), aggr_repo_id=repo_id, roots=shards,
-                       aggr_root=tmp)
+                       aggr_root=tmp, data_files_size_in_mb=MERGED_FILE_MB)
     info = {
         "request": asdict(request), "errors": errors,
         "episodes": sum(len(m["episodes"]) for m in marks), "frames": sum(m["frames"] for m in marks),

@@ -1,0 +1,46 @@
+"""Merging collection shards: lerobot's default 100 MB data files vs ours, side by side.
+
+Usage: .venv/bin/python benchmarks/merge_speed.py SHARDS_DIR [--shards 150]
+SHARDS_DIR is a collection's `<root>.shards/` folder (e.g. runs/rp1m150.shards after
+`rp1m-bench collect --songs 150 --rollouts 1 --root runs/rp1m150`). aggregate_datasets appends
+each shard by reading, concatenating and rewriting the open data file, so bigger files cost more.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import tempfile
+import time
+from pathlib import Path
+
+from rp1m_bench.dataset.collect import MERGED_FILE_MB
+
+
+def merge_seconds(shards: list[Path], file_mb: float | None) -> tuple[float, int]:
+    from lerobot.datasets.aggregate import aggregate_datasets
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "merged"
+        start = time.perf_counter()
+        aggregate_datasets(repo_ids=["rp1m"] * len(shards), aggr_repo_id="rp1m", roots=shards,
+                           aggr_root=out, data_files_size_in_mb=file_mb)
+        return time.perf_counter() - start, len(list((out / "data").rglob("*.parquet")))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("shards_dir", type=Path)
+    parser.add_argument("--shards", type=int, default=150)
+    args = parser.parse_args()
+    logging.disable(logging.WARNING)
+    shards = sorted(p for p in args.shards_dir.iterdir() if p.is_dir() and not p.name.startswith("."))
+    shards = shards[: args.shards]
+    ours, ours_files = merge_seconds(shards, MERGED_FILE_MB)
+    stock, stock_files = merge_seconds(shards, None)
+    print(f"{len(shards)} shards: lerobot default files {stock:.1f} s ({stock_files} files), "
+          f"{MERGED_FILE_MB:g} MB files {ours:.1f} s ({ours_files} files): {stock / ours:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
