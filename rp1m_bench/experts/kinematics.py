@@ -95,13 +95,20 @@ class HandKinematics:
         prior_rows = np.zeros((len(pulled), N_HAND_ACTUATORS))
         prior_rows[np.arange(len(pulled)), pulled] = pull
 
+        at = {"u": None, "tips": None}  # scipy asks for the Jacobian where it last evaluated
+
+        def tips_at(u):
+            if at["u"] is None or not np.array_equal(u, at["u"]):
+                at["u"], at["tips"] = u.copy(), self.fingertips(u)
+            return at["tips"]
+
         def residual(u):
-            tips = self.fingertips(u)
+            tips = tips_at(u)
             r = (tips - np.clip(tips, lower, upper)).ravel() * w
             return np.concatenate([r, pull * (u[pulled] - anchor)])
 
         def jacobian(u):
-            tips = self.fingertips(u)
+            tips = tips_at(u)  # the scratch data are at u: the site Jacobians are u's
             jac = self.jacobian() * w[:, None]
             jac[((tips > lower) & (tips < upper)).ravel()] = 0.0  # inside its box: no pull
             return np.vstack([jac, prior_rows])

@@ -132,7 +132,7 @@ def train(settings: TrainSettings) -> TrainResult:
 
     device = pick_device(settings.device)
     try:
-        precision.resolve(settings.precision, device)
+        mixed = precision.resolve(settings.precision, device)
     except ValueError as exc:
         raise Rp1mError(f"--precision: {exc}") from None
     config = make_config(settings.policy, settings.config_overrides())
@@ -236,7 +236,7 @@ def train(settings: TrainSettings) -> TrainResult:
     while step < settings.steps:
         index = torch.randint(0, len(store), (config.batch_size,), generator=generator).to(device)
         obs, actions = policy.training_batch(store.batch(index))
-        with precision.autocast(settings.precision, device):
+        with precision.autocast(mixed, device):
             loss, logs = policy.compute_loss(obs, actions)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
