@@ -30,6 +30,8 @@ TX_PRIOR = 1.0  # how firmly the IK keeps the forearm where the plan put the han
 BLACK = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(88)])
 PRESS_WEIGHTS = np.array([3.0, 3.0, 3.0])
 HOVER_WEIGHTS = np.array([0.3, 0.5, 2.0])  # staying up matters most for an idle finger
+RESTRIKE_DY = 0.007  # m: a pressing finger this far off its (unpressed) key lifts and strikes again
+RESTRIKE_Z = 0.015  # m above the key top: ... when it is this low (stuck on a neighbour)
 
 
 class PlannedExpert:
@@ -78,6 +80,8 @@ class PlannedExpert:
         t = env.step_index
         end = len(self._targets) - 1
         window = self._targets[[min(t + k, end) for k in range(self.horizon)]]
+        if RESTRIKE_DY is not None and t <= end:
+            window = self._restrike(t, window)
         u = self.tracker.control(env.data, window)
         if self.refine:
             step = min(t, end)
@@ -92,6 +96,29 @@ class PlannedExpert:
         return np.append(u, float(env.song.sustain[min(t, end)]))
 
     # -- internals ---------------------------------------------------------------------------
+
+    def _restrike(self, t: int, window: np.ndarray) -> np.ndarray:
+        """Returns the target window with fingers stuck beside their key lifted for this step.
+
+        A finger that came down beside its key rests on the neighbour (a wrong key and a missed
+        one) and friction holds it there; lifting it lets the next step's target strike again.
+        """
+        env, pts = self.env, self._points
+        tips = env.data.site_xpos[env.scene.fingertip_site]
+        stuck = set()
+        for k in np.flatnonzero(env.song.notes[t] & ~env.key_activation):
+            f = int(self.plan.finger_of_key[t, k])
+            if f < 0 or self.skipped_keys[t, k]:
+                continue
+            if abs(tips[f, 1] - pts[k, 1]) > RESTRIKE_DY and tips[f, 2] < pts[k, 2] + RESTRIKE_Z:
+                stuck.add(f)
+        if not stuck:
+            return window
+        window = window.copy()
+        for hand in {f // 5 for f in stuck}:
+            sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
+            window[0, sl], _ = self._solve_hand(t, hand, window[0, sl], frozenset(stuck))
+        return window
 
     def _lateral_sign(self) -> np.ndarray:
         signs = []
@@ -133,12 +160,12 @@ class PlannedExpert:
             weights[f] = HOVER_WEIGHTS
         return lower, upper, weights, set(playing)
 
-    def _solve_hand(self, t: int, hand: int, boxes, u0: np.ndarray) -> tuple[np.ndarray, set[int]]:
+    def _solve_hand(self, t: int, hand: int, u0: np.ndarray, skip: frozenset = frozenset()) -> tuple[np.ndarray, set[int]]:
         """Returns one hand's actuator targets at step t and the pressing fingers it left out.
 
-        Warm-started from the last step's solution. Solving a stretch the warm start cannot reach
-        from the neutral pose instead was tried: it plays more of the notes but strikes more
-        neighbours, and scored lower.
+        Fingers in `skip` hover. Warm-started from u0 (the last step's solution). Solving a
+        stretch the warm start cannot reach from the neutral pose instead was tried: it plays
+        more of the notes but strikes more neighbours, and scored lower.
         """
         kin = self._kin[hand]
         tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
@@ -148,11 +175,11 @@ class PlannedExpert:
         def solve(lower, upper, weights, iterations):
             return kin.solve(lower[sl], upper[sl], weights[sl], u0, iterations=iterations, prior=prior)
 
-        lower, upper, weights, playing = boxes
+        lower, upper, weights, playing = self._finger_boxes(t, set(skip))
         uh, err = solve(lower, upper, weights, self.ik_iterations * (3 if t == 0 else 1))
         far = {f for f in playing if f // 5 == hand and abs(err[f % 5, 1]) > MAX_MISS}
         if far:  # those fingers hover instead; solve again without them
-            lower, upper, weights, _ = self._finger_boxes(t, far)
+            lower, upper, weights, _ = self._finger_boxes(t, set(skip) | far)
             uh, _ = solve(lower, upper, weights, self.ik_iterations)
         return uh, far
 
@@ -167,9 +194,8 @@ class PlannedExpert:
         u = [np.zeros(N_HAND_ACTUATORS), np.zeros(N_HAND_ACTUATORS)]
         self.skipped_keys = np.zeros((steps, 88), dtype=bool)  # planned notes the IK left out
         for t in range(steps):
-            boxes = self._finger_boxes(t, set())
             for hand in (0, 1):
-                uh, left_out = self._solve_hand(t, hand, boxes, u[hand])
+                uh, left_out = self._solve_hand(t, hand, u[hand])
                 self.skipped_keys[t] |= np.isin(self.plan.finger_of_key[t], list(left_out))
                 u[hand] = uh
                 out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = uh
