@@ -76,3 +76,31 @@ def test_ik_stretches_an_octave_between_thumb_and_little_finger():
     u, err = kin.solve(lower, upper, np.ones((5, 3)), np.zeros(19), iterations=40)
     assert np.abs(err[[0, 4], 1]).max() < 0.004, err
     assert np.all(u >= kin.low) and np.all(u <= kin.high)
+
+
+def test_a_finger_beside_its_key_lifts_to_strike_again(monkeypatch):
+    from rp1m_bench.experts import planned
+    from rp1m_bench.experts.planned import HOVER_Z, PlannedExpert
+
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    expert = PlannedExpert()
+    expert.reset(env, seed=0)
+    planned_keys = (expert.plan.finger_of_key >= 0) & ~expert.skipped_keys
+    t = int(np.flatnonzero(planned_keys.any(axis=1))[0])
+    fingers = {int(expert.plan.finger_of_key[t, k]) for k in np.flatnonzero(planned_keys[t])}
+    window = expert._targets[[t, t + 1, t + 2]]
+    monkeypatch.setattr(planned, "RESTRIKE_DY", 10.0)  # every finger counts as on its key
+    np.testing.assert_array_equal(expert._restrike(t, window), window)
+    monkeypatch.setattr(planned, "RESTRIKE_DY", 0.0)  # every finger counts as beside its key...
+    monkeypatch.setattr(planned, "RESTRIKE_Z", 10.0)  # ... and low
+    lifted = expert._restrike(t, window)
+    np.testing.assert_array_equal(lifted[1:], window[1:])  # only this step's targets change
+    for hand in (0, 1):
+        sl = slice(19 * hand, 19 * hand + 19)
+        mine = [f % 5 for f in fingers if f // 5 == hand]
+        if not mine:
+            np.testing.assert_array_equal(lifted[0, sl], window[0, sl])
+        for f in mine:
+            assert expert._kin[hand].fingertips(window[0, sl])[f, 2] < HOVER_Z - 0.01
+            assert expert._kin[hand].fingertips(lifted[0, sl])[f, 2] > HOVER_Z - 0.002
