@@ -2,9 +2,12 @@
 
 1. `plan.make_plan` assigns every note to a hand and finger and places the hands ahead of time;
 2. per step, fingertip targets (on the key and below its surface for pressing fingers, hovering
-   above their next key for the others) become actuator targets by damped least-squares IK;
+   above their next key for the others) become actuator targets by bounded least-squares IK;
 3. `tracker.ServoTracker` turns the next few targets into controls with a model of each servo,
-   so the slow forearm and wrist servos arrive on time. The sustain pedal follows the score.
+   so the slow forearm and wrist servos arrive on time;
+4. feedback: a pressing finger that came down beside its key is lifted for a step to strike
+   again, and `refine.OneStepRefiner` picks the best of a few corrections by simulating one step.
+The sustain pedal follows the score.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ class PlannedExpert:
     name = "expert"
 
     def __init__(
-        self, horizon: int = 3, ik_iterations: int = 6, noise: float = 0.0, refine: bool = True
+        self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True
     ) -> None:
         self.refine = refine
         self.horizon = horizon
