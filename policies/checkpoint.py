@@ -7,46 +7,20 @@ the training songs: everything needed to rebuild the policy, and nothing executa
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from pathlib import Path
 
-import torch
-from safetensors.torch import load_file, save_file
+from safetensors.torch import load_file
 
 from policies import get_policy, make_policy
 from policies.base import Policy
 from policies.normalizer import Normalizer
+from rp1m_bench.checkpoint import state_tensors, write_atomically
 
 MODEL_FILE, META_FILE = "model.safetensors", "policy.json"
 
 
 class CheckpointError(ValueError):
     pass
-
-
-def state_tensors(module: torch.nn.Module) -> dict[str, torch.Tensor]:
-    """Returns the module's state dict as contiguous tensors that safetensors can store."""
-    return {k: v.detach().contiguous().clone() for k, v in module.state_dict().items()}
-
-
-def write_atomically(folder: Path, files: dict[str, object]) -> None:
-    """Writes `files` (name -> tensors dict, or JSON-able) into `folder`, replacing it in one rename."""
-    folder = Path(folder)
-    tmp = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    for name, content in files.items():
-        if name.endswith(".safetensors"):
-            save_file(content, str(tmp / name))
-        else:
-            (tmp / name).write_text(json.dumps(content, indent=1))
-    old = folder.with_name(folder.name + ".old")
-    shutil.rmtree(old, ignore_errors=True)
-    if folder.exists():
-        os.replace(folder, old)
-    os.replace(tmp, folder)
-    shutil.rmtree(old, ignore_errors=True)
 
 
 def policy_meta(policy: Policy, **extra) -> dict:

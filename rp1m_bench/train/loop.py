@@ -90,24 +90,6 @@ def training_episodes(settings: TrainSettings) -> tuple[list[str], list[int], st
     return songs, episodes, f"{settings.repo_id}@{digest[:12]}"
 
 
-def _optimizer_tensors(opt: torch.optim.Optimizer) -> tuple[dict[str, torch.Tensor], dict]:
-    state = opt.state_dict()
-    tensors = {}
-    for pid, entry in state["state"].items():
-        for key, value in entry.items():
-            tensors[f"optim.{pid}.{key}"] = torch.as_tensor(value).reshape(-1) if key == "step" else value
-    return tensors, {"param_groups": state["param_groups"]}
-
-
-def _load_optimizer(opt: torch.optim.Optimizer, tensors: dict, meta: dict) -> None:
-    state: dict = {}
-    for key, value in tensors.items():
-        if key.startswith("optim."):
-            _, pid, name = key.split(".", 2)
-            state.setdefault(int(pid), {})[name] = value[0] if name == "step" else value
-    opt.load_state_dict({"state": state, "param_groups": meta["param_groups"]})
-
-
 def _wandb(settings: TrainSettings, out: Path, config: dict):
     if settings.wandb_mode == "disabled":
         return None
@@ -125,8 +107,9 @@ def train(settings: TrainSettings) -> TrainResult:
     from diffusers.training_utils import EMAModel
 
     from policies import make_config, make_policy
-    from policies.checkpoint import CheckpointError, policy_meta, read_meta, state_tensors, write_atomically
+    from policies.checkpoint import CheckpointError, policy_meta, read_meta
     from policies.normalizer import Normalizer
+    from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors, write_atomically
     from rp1m_bench.dataset import open_dataset
     from rp1m_bench.dataset.frames import FrameStore, Horizons
 
@@ -171,7 +154,7 @@ def train(settings: TrainSettings) -> TrainResult:
         tensors = load_file(str(ckpt / "training_state.safetensors"))
         state = json.loads((ckpt / "training_state.json").read_text())
         policy.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
-        _load_optimizer(optimizer, tensors, state["optimizer"])
+        load_optimizer(optimizer, tensors, "optim", state["optimizer"]["param_groups"])
         scheduler.load_state_dict(state["scheduler"])
         if ema is not None:
             ema.load_state_dict({**state["ema"], "shadow_params": [tensors[f"ema.{i}"] for i in range(state["ema_count"])]})
@@ -189,7 +172,8 @@ def train(settings: TrainSettings) -> TrainResult:
             shadow = dict(zip([n for n, _ in policy.named_parameters()], ema.shadow_params))
             acting.update({n: p.detach().contiguous().clone() for n, p in shadow.items()})
         tensors = {f"model.{k}": v for k, v in state_tensors(policy).items()}
-        opt_tensors, opt_meta = _optimizer_tensors(optimizer)
+        opt_tensors, param_groups = optimizer_tensors(optimizer, "optim")
+        opt_meta = {"param_groups": param_groups}
         tensors.update(opt_tensors)
         ema_meta = {}
         if ema is not None:

@@ -11,6 +11,7 @@ import torch
 from torch.nn import functional as F
 
 from rp1m_bench import precision
+from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
 from rp1m_bench.experts.droq.networks import Actor, QEnsemble
 
 
@@ -127,35 +128,25 @@ class DroQ:
 
     def tensors(self) -> dict[str, torch.Tensor]:
         """Returns every tensor needed to resume: networks, optimiser moments, temperature."""
-        out = {f"actor.{k}": v for k, v in self.actor.state_dict().items()}
-        out.update({f"critic.{k}": v for k, v in self.critic.state_dict().items()})
-        out.update({f"target_critic.{k}": v for k, v in self.target_critic.state_dict().items()})
-        out["log_alpha"] = self.log_alpha.detach().reshape(1)
-        for name, opt in (("actor_opt", self.actor_opt), ("critic_opt", self.critic_opt), ("alpha_opt", self.alpha_opt)):
-            for pid, state in opt.state_dict()["state"].items():
-                for key, value in state.items():
-                    out[f"{name}.{pid}.{key}"] = torch.as_tensor(value).reshape(-1) if key == "step" else value
-        return {k: v.detach().contiguous().clone() for k, v in out.items()}
+        out = {}
+        for name, module in self._modules().items():
+            out.update({f"{name}.{k}": v for k, v in state_tensors(module).items()})
+        out["log_alpha"] = self.log_alpha.detach().reshape(1).clone()
+        for name, opt in self._optimizers().items():
+            out.update(optimizer_tensors(opt, name)[0])
+        return out
 
     def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
         """Restores what `tensors` returned."""
-        for prefix, module in (("actor", self.actor), ("critic", self.critic), ("target_critic", self.target_critic)):
+        for prefix, module in self._modules().items():
             module.load_state_dict({k[len(prefix) + 1 :]: v for k, v in tensors.items() if k.startswith(prefix + ".")})
         with torch.no_grad():
             self.log_alpha.copy_(tensors["log_alpha"][0])
-        for name, opt in (("actor_opt", self.actor_opt), ("critic_opt", self.critic_opt), ("alpha_opt", self.alpha_opt)):
-            state = opt.state_dict()
-            groups = state["param_groups"]
-            n_params = sum(len(g["params"]) for g in groups)
-            restored = {}
-            for pid in range(n_params):
-                entry = {
-                    key.split(".")[-1]: v
-                    for key, v in tensors.items()
-                    if key.startswith(f"{name}.{pid}.")
-                }
-                if entry:
-                    if "step" in entry:
-                        entry["step"] = entry["step"].reshape(())
-                    restored[pid] = entry
-            opt.load_state_dict({"state": restored, "param_groups": groups})
+        for name, opt in self._optimizers().items():
+            load_optimizer(opt, tensors, name)
+
+    def _modules(self) -> dict[str, torch.nn.Module]:
+        return {"actor": self.actor, "critic": self.critic, "target_critic": self.target_critic}
+
+    def _optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        return {"actor_opt": self.actor_opt, "critic_opt": self.critic_opt, "alpha_opt": self.alpha_opt}

@@ -8,7 +8,6 @@ resumable state, written atomically), `history.json` (evaluations), `specialist.
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 import torch
 from safetensors.torch import load_file, save_file
 
+from rp1m_bench.checkpoint import write_atomically
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
@@ -168,21 +168,9 @@ def train_specialist(
 
 
 def _save_checkpoint(ckpt: Path, agent: DroQ, buffer: ReplayBuffer, state: dict) -> None:
-    # write beside, then swap: a kill at any moment leaves the previous checkpoint whole
-    tmp = ckpt.with_name(ckpt.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
     tensors = agent.tensors()
     tensors["torch_rng"] = torch.get_rng_state()
-    save_file(tensors, str(tmp / "agent.safetensors"))
-    buffer.save(tmp / "replay.safetensors")
-    (tmp / "state.json").write_text(json.dumps(state))
-    old = ckpt.with_name(ckpt.name + ".old")
-    shutil.rmtree(old, ignore_errors=True)
-    if ckpt.exists():
-        ckpt.rename(old)
-    tmp.rename(ckpt)
-    shutil.rmtree(old, ignore_errors=True)
+    write_atomically(ckpt, {"agent.safetensors": tensors, "replay.safetensors": buffer.save, "state.json": state})
 
 
 def _wandb(mode: str, out: Path, song: str, config: DroQConfig, reward: str):
