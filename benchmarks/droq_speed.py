@@ -82,6 +82,35 @@ def time_updates(agent, batch, n: int) -> float:
     return (time.perf_counter() - start) / n * 1e3
 
 
+def update_flops(agent, batch) -> float:
+    """Returns the matmul FLOPs of one update (forward and backward), by torch's own counter."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    with FlopCounterMode(display=False) as counter:
+        agent.update(*batch)
+    return float(counter.get_total_flops())
+
+
+def time_env_steps(agent, steps: int) -> float:
+    """Returns ms per environment step with acting (batch 1) and no updates: the loop's floor."""
+    from rp1m_bench.env import EnvConfig, PianoEnv
+    from rp1m_bench.experts.droq.train import _Scale
+    from rp1m_bench.music import load_song
+
+    env = PianoEnv(config=EnvConfig())
+    scaler = _Scale(env)
+    env.set_song(load_song("music21:bach/bwv66.6#0"))
+    obs = env.reset(0).observation
+    start = time.perf_counter()
+    for _ in range(steps):
+        action = agent.act(obs)
+        step = env.step(scaler.to_env(action))
+        obs = step.observation
+        if step.last():
+            obs = env.reset(0).observation
+    return (time.perf_counter() - start) / steps * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--threads", type=int, default=2)
@@ -104,6 +133,12 @@ def main() -> None:
     print(f"update, naive fp32 (one net per critic): {naive:7.1f} ms")
     print(f"update, fused ensemble fp32:             {fused:7.1f} ms   ({naive / fused:.2f}x)")
     print(f"update, fused ensemble bf16 autocast:    {mixed:7.1f} ms   ({naive / mixed:.2f}x)")
+    flops = update_flops(DroQ(obs_dim, act_dim, bf16), batch)
+    env_ms = time_env_steps(DroQ(obs_dim, act_dim, bf16), 300)
+    budget = (1e3 / 106 - env_ms) * c.update_interval
+    print(f"work per update: {flops / 1e9:.2f} GFLOP of matmuls; the bf16 update runs them at {flops / mixed / 1e6:.0f} GFLOP/s")
+    print(f"env step + acting alone: {env_ms:.1f} ms (ceiling {1e3 / env_ms:.0f} steps/s with free updates); "
+          f"106 steps/s leaves {budget:.1f} ms per update = {flops / max(budget, 1e-3) / 1e6:.0f} GFLOP/s needed")
 
     from rp1m_bench.experts.droq.train import train_specialist
 

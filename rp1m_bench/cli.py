@@ -317,6 +317,8 @@ def _cmd_train(args) -> int:
         progress=not args.json,
     )
     result = train(settings)
+    if not result.main:  # another process of a data-parallel run: the first one reports
+        return 0
     evals = [h for h in result.history if "eval_f1" in h]
     summary = {"out": str(result.out), "step": result.step, "resumed_from": result.resumed_from,
                "samples_per_second": round(result.samples_per_second, 1),

@@ -93,6 +93,34 @@ def test_every_policy_trains_saves_and_acts(world, tmp_path, name):
         assert any(not (acting[k] == raw[f"model.{k}"]).all() for k in acting if k.startswith("net."))
 
 
+def test_two_processes_train_the_model_one_process_trains(world, tmp_path):
+    # data parallel through accelerate (here 2 CPU processes over gloo, as on several GPUs):
+    # each process takes half of the same global batch and gradients are averaged
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    one = train(settings(world, tmp_path / "one", steps=12, precision="fp32"))
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", str(port),
+           "-m", "rp1m_bench.cli", "train", "--policy", "bc-mlp", "--songs", "2", "--steps", "12",
+           "--out", str(tmp_path / "two"), "--root", str(world["root"]), "--batch-size", "64",
+           "--set", "hidden_dims=[32]", "--eval-songs", "0", "--wandb-mode", "disabled", "--device", "cpu",
+           "--precision", "fp32", "--json"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.stdout.count('"step": 12') == 1  # one report, from the first process
+    a, b = weights(one.out), weights(tmp_path / "two")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert (a[k] - b[k]).abs().max() < 1e-4, k
+    moved = load_file(str(tmp_path / "two" / "checkpoint" / "model.safetensors"))
+    assert any((moved[k] != 0).any() for k in moved)
+
+
 def test_bad_inputs_fail_with_one_clear_error(world, tmp_path, capsys):
     def run(*argv):
         code = main(["train", "--root", str(world["root"]), "--wandb-mode", "disabled", "--json", *argv])

@@ -4,6 +4,11 @@ Layout of `out/`: `checkpoint/` (model.safetensors = the weights that act, EMA o
 policy keeps an EMA; policy.json = policy, config, normalizers, dataset and songs;
 training_state.safetensors + training_state.json = raw weights, optimiser, EMA, RNG, step,
 history), written atomically; `history.json`. Rerunning the same command resumes from it.
+
+Several processes (GPUs, or CPU processes) train one model data-parallel through accelerate:
+`accelerate launch --num_processes N -m rp1m_bench.cli train ...` (or torchrun). Every process
+draws the same global batch and takes its share, so N processes follow the single-process run;
+the first process alone writes checkpoints, logs and evaluates.
 """
 
 from __future__ import annotations
@@ -55,6 +60,19 @@ class TrainResult:
     history: list[dict]
     samples_per_second: float
     resumed_from: int = 0
+    main: bool = True  # False on the other processes of a data-parallel run
+
+
+class _Loss(torch.nn.Module):
+    """The policy's training loss as a forward pass, so that DistributedDataParallel (which syncs
+    gradients from hooks around forward) sees it."""
+
+    def __init__(self, policy) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, obs, actions):
+        return self.policy.compute_loss(obs, actions)
 
 
 def pick_device(device: str) -> str:
@@ -113,12 +131,21 @@ def train(settings: TrainSettings) -> TrainResult:
     from rp1m_bench.dataset import open_dataset
     from rp1m_bench.dataset.frames import FrameStore, Horizons
 
+    from accelerate import Accelerator
+
     device = pick_device(settings.device)
+    accelerator = Accelerator(cpu=device == "cpu")
+    rank, world = accelerator.process_index, accelerator.num_processes
+    main = accelerator.is_main_process
+    if device != "cpu":
+        device = str(accelerator.device)
     try:
         mixed = precision.resolve(settings.precision, device)
     except ValueError as exc:
         raise Rp1mError(f"--precision: {exc}") from None
     config = make_config(settings.policy, settings.config_overrides())
+    if config.batch_size % world:
+        raise Rp1mError(f"batch size {config.batch_size} does not split evenly over {world} processes")
     songs, episodes, dataset_id = training_episodes(settings)
     out = Path(settings.out)
     ckpt = out / "checkpoint"
@@ -130,9 +157,9 @@ def train(settings: TrainSettings) -> TrainResult:
         same_config = meta["config"] == json.loads(json.dumps(config.to_json()))
         if not same_config or meta["training_songs"] != songs or meta["seed"] != settings.seed:
             raise CheckpointError(f"{out} holds a run with other settings (config, songs or seed); use another --out")
-    torch.manual_seed(settings.seed)
-    np.random.seed(settings.seed % 2**32)
-    generator = torch.Generator().manual_seed(settings.seed)
+    torch.manual_seed(settings.seed + rank)  # per-process noise (diffusion, dropout)
+    np.random.seed((settings.seed + rank) % 2**32)
+    generator = torch.Generator().manual_seed(settings.seed)  # the same batches on every process
     dataset = open_dataset(settings.root, settings.repo_id)
     store = FrameStore(dataset, Horizons(config.n_obs_steps, config.horizon), episodes, device=device)
     if resume:
@@ -207,9 +234,10 @@ def train(settings: TrainSettings) -> TrainResult:
                 "eval_songs": len(ids), "eval_errors": [r.error for r in results if r.error]}
 
     out.mkdir(parents=True, exist_ok=True)
-    run = _wandb(settings, out, {"policy": settings.policy, **config.to_json(), **extra})
+    run = _wandb(settings, out, {"policy": settings.policy, **config.to_json(), **extra}) if main else None
     bar = None
-    if settings.progress:
+    loss_fn = accelerator.prepare(_Loss(policy)) if world > 1 else _Loss(policy)
+    if settings.progress and main:
         from tqdm import tqdm
 
         bar = tqdm(total=settings.steps, initial=step, desc=f"train {settings.policy} on {settings.songs} songs",
@@ -218,10 +246,10 @@ def train(settings: TrainSettings) -> TrainResult:
     started, first = time.perf_counter(), step
     running: dict[str, float] = {}
     while step < settings.steps:
-        index = torch.randint(0, len(store), (config.batch_size,), generator=generator).to(device)
+        index = torch.randint(0, len(store), (config.batch_size,), generator=generator)[rank::world].to(device)
         obs, actions = policy.training_batch(store.batch(index))
         with precision.autocast(mixed, device):
-            loss, logs = policy.compute_loss(obs, actions)
+            loss, logs = loss_fn(obs, actions)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if config.grad_clip_norm > 0:
@@ -237,6 +265,9 @@ def train(settings: TrainSettings) -> TrainResult:
             bar.update(1)
         if step % settings.log_every == 0 or step == settings.steps:
             n = settings.log_every if step % settings.log_every == 0 else step % settings.log_every
+            if world > 1:  # the mean over processes
+                values = accelerator.reduce(torch.tensor(list(running.values()), device=device), "mean")
+                running = dict(zip(running, values.tolist()))
             entry = {"step": step, **{k: v / n for k, v in running.items()}, "lr": scheduler.get_last_lr()[0]}
             running.clear()
             history.append(entry)
@@ -245,20 +276,26 @@ def train(settings: TrainSettings) -> TrainResult:
             if run is not None:
                 run.log(entry, step=step)
         if settings.eval_every and step % settings.eval_every == 0 and step < settings.steps:
-            policy.eval()
-            history.append(evaluate_now())
-            policy.train()
-            if run is not None:
-                run.log(history[-1], step=step)
+            if main:
+                policy.eval()
+                history.append(evaluate_now())
+                policy.train()
+                if run is not None:
+                    run.log(history[-1], step=step)
+            accelerator.wait_for_everyone()
         elif step % settings.save_every == 0:
-            save()
+            if main:
+                save()
+            accelerator.wait_for_everyone()
     rate = (step - first) * config.batch_size / max(time.perf_counter() - started, 1e-9)
     if bar is not None:
         bar.close()
     policy.eval()
-    if settings.eval_songs > 0 and not (history and history[-1].get("step") == step and "eval_f1" in history[-1]):
-        history.append(evaluate_now())
-    save()
+    if main:
+        if settings.eval_songs > 0 and not (history and history[-1].get("step") == step and "eval_f1" in history[-1]):
+            history.append(evaluate_now())
+        save()
+    accelerator.wait_for_everyone()
     if run is not None:
         run.finish()
-    return TrainResult(out, step, history, rate, resumed_from)
+    return TrainResult(out, step, history, rate, resumed_from, main)
