@@ -26,11 +26,12 @@ if [ ! -x .venv/bin/python ]; then
 fi
 
 stamp=.venv/.rp1m-installed
-want="$(sha1sum pyproject.toml | cut -d' ' -f1)"
+want="$(cat pyproject.toml plugins/lerobot_policy_rp1m/pyproject.toml | sha1sum | cut -d' ' -f1)"
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "bootstrap: installing rp1m-bench into .venv (first time: a few minutes; lerobot brings torch)"
   log=.venv/install.log
-  if ! { .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[rl,test]"; } >"$log" 2>&1 \
+  if ! { .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[rl,test]" \
+      && .venv/bin/python -m pip install --no-deps -e plugins/lerobot_policy_rp1m; } >"$log" 2>&1 \
     || ! .venv/bin/python -c "import rp1m_bench.env, rp1m_bench.evaluation" >>"$log" 2>&1; then
     tail -30 "$log" >&2
     echo "bootstrap: install failed; full log in $log" >&2
