@@ -464,7 +464,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_songs, default_split="train")
 
     p = sub.add_parser("eval", help="score an actor with the shared evaluator")
-    p.add_argument("--actor", required=True, help="none, random, ... (see docs)")
+    p.add_argument("--actor", required=True,
+                   help="none, random, expert[:noise=0.01], specialist:DIR, policy:DIR, lerobot:DIR")
     song_args(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
@@ -581,7 +582,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="video with sound, piano roll and fingering of an actor playing a song")
     p.add_argument("--song", required=True)
-    p.add_argument("--actor", default="expert", help="any actor spec: expert, policy:DIR, specialist:DIR, ...")
+    p.add_argument("--actor", default="expert", help="any actor spec: expert, policy:DIR, specialist:DIR, lerobot:DIR, ...")
     p.add_argument("--out", type=Path, default=Path("runs/render"))
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-video", action="store_true", help="only the figures")

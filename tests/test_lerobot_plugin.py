@@ -250,3 +250,120 @@ def test_ema_follows_diffusers_ema_model(world):
     ours = list(policy.ema_model.parameters())
     assert all(torch.allclose(a, b, atol=1e-6) for a, b in zip(ours, reference.shadow_params, strict=True))
     assert any(not torch.equal(a, b) for a, b in zip(ours, policy.model.parameters()))
+
+
+# -- the `lerobot:DIR` actor: lerobot checkpoints scored by the shared evaluator ---------------------
+
+SONG = "midi:m0#0"  # one of the small world's songs
+
+
+def save_untrained(world, kind: str, folder: Path) -> Path:
+    """A lerobot checkpoint folder (config, weights, processors) of a small, untrained policy."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+    from lerobot.policies.factory import make_policy, make_policy_config, make_pre_post_processors
+
+    torch.manual_seed(0)
+    meta = LeRobotDatasetMetadata("rp1m", root=world["root"])
+    config = make_policy_config(kind, device="cpu", **SMALL[kind])
+    policy = make_policy(config, ds_meta=meta)
+    for part in (policy, *make_pre_post_processors(config, dataset_stats=meta.stats)):
+        part.save_pretrained(folder)
+    return folder
+
+
+def test_lerobot_actor_scores_a_lerobot_train_checkpoint(world, trained):
+    import numpy as np
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+    from rp1m_bench.dataset.features import to_observation
+    from rp1m_bench.evaluation import METRIC_KEYS, evaluate_song, make_actor
+    from rp1m_bench.evaluation.lerobot_actor import resolve_checkpoint
+
+    out, run = trained
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    ckpt = out / "checkpoints" / "000020" / "pretrained_model"
+    # the folders a spec may name resolve to the pretrained_model folder
+    assert resolve_checkpoint(ckpt) == ckpt and resolve_checkpoint(ckpt.parent) == ckpt
+    last = (out / "checkpoints" / "last" / "pretrained_model").resolve()
+    assert resolve_checkpoint(out / "checkpoints" / "last").resolve() == last
+    assert resolve_checkpoint(out).resolve() == last
+
+    result = evaluate_song(f"lerobot:{ckpt}", SONG)
+    assert result.error is None, result.error
+    assert result.steps > 0 and set(METRIC_KEYS) <= set(result.metrics)
+    assert 0.0 <= result.metrics["f1"] <= 1.0
+
+    # the actor's actions are lerobot's own select_action path on the dataset's frames
+    actor = make_actor(f"lerobot:{ckpt.parent}")
+    assert type(actor.policy).__name__ == "Rp1mBcMlpPolicy" and actor.config.device == "cpu"
+    policy = get_policy_class("rp1m_bc_mlp").from_pretrained(ckpt)
+    preprocessor, postprocessor = make_pre_post_processors(policy.config, pretrained_path=str(ckpt))
+    frames = LeRobotDataset("rp1m", root=world["root"])
+    policy.reset()
+    actor.reset(None, 0)
+    for i in range(3):
+        frame = {k: frames[i][k] for k in OBS_KEYS}
+        observation = to_observation(*(frame[k].numpy() for k in OBS_KEYS))
+        assert observation.shape == (1144,)
+        batch = actor.batch(observation)  # the flat observation split back into the dataset's features
+        assert set(batch) == set(OBS_KEYS) and all(torch.equal(batch[k], frame[k]) for k in OBS_KEYS)
+        expected = postprocessor(policy.select_action(preprocessor(frame)))[0]
+        action = actor.act(observation)
+        assert action.shape == (39,) and action.dtype == np.float64
+        np.testing.assert_array_equal(action, expected.double().numpy())
+
+
+def test_lerobot_actor_names_a_folder_that_is_not_a_checkpoint(tmp_path):
+    from rp1m_bench.errors import ActorError
+    from rp1m_bench.evaluation import make_actor
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ActorError, match="not a lerobot checkpoint") as caught:
+        make_actor(f"lerobot:{empty}")
+    assert str(empty) in str(caught.value) and "config.json" in str(caught.value)
+    partial = tmp_path / "run" / "checkpoints" / "000005" / "pretrained_model"
+    partial.mkdir(parents=True)
+    (partial / "config.json").write_text("{}")
+    with pytest.raises(ActorError, match="lacks model.safetensors, policy_preprocessor.json") as caught:
+        make_actor(f"lerobot:{tmp_path / 'run'}")
+    assert str(partial) in str(caught.value)
+    with pytest.raises(ActorError, match="is not a folder"):
+        make_actor(f"lerobot:{tmp_path / 'missing'}")
+    with pytest.raises(ActorError, match="need a checkpoint"):
+        make_actor("lerobot:")
+    # lerobot is imported only when a lerobot actor is made, and not for a bad folder
+    code = ("import sys; from rp1m_bench.evaluation import make_actor; make_actor('none')\n"
+            f"try: make_actor('lerobot:{empty}')\nexcept Exception: pass\n"
+            "assert not [m for m in sys.modules if m.startswith('lerobot')], 'lerobot imported'")
+    check = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert check.returncode == 0, check.stderr[-2000:]
+
+
+def test_lerobot_actor_rollouts_are_reproducible_from_the_seed(world, tmp_path):
+    import numpy as np
+
+    from rp1m_bench.env import PianoEnv
+    from rp1m_bench.errors import ActorError
+    from rp1m_bench.evaluation import evaluator, make_actor, rollout
+    from rp1m_bench.music import load_song
+
+    folder = save_untrained(world, "rp1m_dp_u", tmp_path / "dp-u")
+    env = next(iter(evaluator._WORKER_ENVS.values()), None) or PianoEnv()
+    env.set_song(load_song(SONG))
+    actor = make_actor(f"lerobot:{folder}")
+    assert actor.config.inference == "ddim" and actor.config.inference_steps == 4
+    before = torch.get_rng_state()
+    first = rollout(env, actor, 7, max_steps=9).actions  # 3 chunks of 4 actions: 3 samplings
+    assert torch.equal(torch.get_rng_state(), before)  # the caller's RNG is left alone
+    torch.rand(10)  # nor does the caller's RNG change the episode
+    again = rollout(env, actor, 7, max_steps=9).actions
+    fresh = rollout(env, make_actor(f"lerobot:{folder},steps=4"), 7, max_steps=9).actions
+    other = rollout(env, actor, 8, max_steps=9).actions
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_array_equal(first, fresh)
+    assert not np.array_equal(first, other)
+    assert make_actor(f"lerobot:{folder},inference=ddim,steps=2").config.inference_steps == 2
+    with pytest.raises(ActorError, match="options are"):
+        make_actor(f"lerobot:{folder},temperature=2")

@@ -2,7 +2,7 @@
 
 An actor spec is a string, so that it can be sent to worker processes: `none`, `random`,
 `expert[:noise=F]` (the training-free expert), and, as later stages register them,
-`specialist:PATH`, `policy:DIR`.
+`specialist:PATH`, `policy:DIR`, `lerobot:DIR` (a lerobot-train checkpoint).
 """
 
 from __future__ import annotations
@@ -81,6 +81,14 @@ def _policy(arg: str) -> Actor:
     return make_policy_actor(arg)
 
 
+def _lerobot(arg: str) -> Actor:
+    """`lerobot:DIR[,inference=ddim,steps=10]`: a checkpoint `lerobot-train` wrote (its
+    pretrained_model folder, a checkpoints/<step> folder above it, or the output_dir)."""
+    from rp1m_bench.evaluation.lerobot_actor import make_lerobot_actor
+
+    return make_lerobot_actor(arg)
+
+
 ActorFactory = Callable[[str], Actor]
 _REGISTRY: dict[str, ActorFactory] = {
     "none": lambda arg: NoneActor(),
@@ -88,6 +96,7 @@ _REGISTRY: dict[str, ActorFactory] = {
     "expert": _expert,
     "specialist": _specialist,
     "policy": _policy,
+    "lerobot": _lerobot,
 }
 FLOORS = ("none", "random")
 
