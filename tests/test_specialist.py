@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 import torch
+from torch.nn import functional as F
 
 from rp1m_bench.cli import main
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
@@ -108,3 +109,36 @@ def test_sparse_dropout_matches_bernoulli_dropout():
     assert right[left == 1].mean().item() == pytest.approx(0.01, abs=0.006)
     assert sparse_dropout(x, 0.3).eq(0).float().mean().item() == pytest.approx(0.3, abs=0.005)
     assert torch.equal(sparse_dropout(x, 0.01, training=False), x)
+    # without the rescale: the same elements dropped, the rest untouched; a LayerNorm after it
+    # (DroQ's order) gives the same result either way
+    torch.manual_seed(1)
+    scaled = sparse_dropout(x, 0.05)
+    torch.manual_seed(1)
+    plain = sparse_dropout(x, 0.05, rescale=False)
+    assert torch.equal(plain == 0, scaled == 0) and plain[plain != 0].unique().tolist() == [1.0]
+    z = torch.randn(64, 256)
+    torch.manual_seed(2)
+    a = F.layer_norm(sparse_dropout(z, 0.05), (256,))
+    torch.manual_seed(2)
+    b = F.layer_norm(sparse_dropout(z, 0.05, rescale=False), (256,))
+    torch.testing.assert_close(a, b, atol=1e-4, rtol=1e-4)
+
+
+def test_critic_first_layer_is_one_linear_layer_of_observation_and_action():
+    """The split first layer (observation and action columns apart) is a Linear over [s, a]."""
+    from rp1m_bench.experts.droq.networks import QEnsemble
+
+    torch.manual_seed(0)
+    q = QEnsemble(7, 3, [16, 16], n=2, dropout=0.0, layer_norm=True).eval()
+    obs, act = torch.randn(5, 7), torch.randn(5, 3)
+    first = q.layers[0]
+    weight = torch.cat([first.weight, q.action_in], dim=1)  # (n, 7 + 3, 16)
+    x = torch.baddbmm(first.bias, torch.cat([obs, act], -1).expand(2, -1, -1), weight)
+    for i, layer in enumerate(q.layers):
+        if i:
+            x = layer(x)
+        x = F.gelu(F.layer_norm(x, x.shape[-1:]) * q.norm_weight[i] + q.norm_bias[i])
+    torch.testing.assert_close(q(obs, act), q.head(x).squeeze(-1))
+    act.requires_grad_(True)
+    q(obs, act).sum().backward()
+    assert act.grad is not None and act.grad.abs().sum() > 0

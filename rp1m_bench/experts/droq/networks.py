@@ -11,20 +11,23 @@ from torch.nn import functional as F
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
-def sparse_dropout(x: torch.Tensor, p: float, training: bool = True) -> torch.Tensor:
+def sparse_dropout(x: torch.Tensor, p: float, training: bool = True, rescale: bool = True) -> torch.Tensor:
     """Dropout with exactly F.dropout's distribution, drawing ~p·n random numbers instead of n.
 
     Each element is dropped independently with probability p: hitting K ~ Poisson(−n·ln(1−p))
     uniformly drawn positions misses a given element with probability exp(ln(1−p)) = 1 − p,
     independently across elements (Poisson splitting). For DroQ's p = 0.01 the mask costs ~1% of
-    the random numbers; CPU random generation was a sixth of an update.
+    the random numbers; CPU random generation was a sixth of an update. `rescale=False` skips the
+    1/(1−p) scaling of the kept elements, for a LayerNorm right after (it undoes any scale).
     """
     if not training or p == 0.0:
         return x
     n = x.numel()
-    hits = int(torch.poisson(torch.tensor(-n * math.log1p(-p))).item())
+    hits = torch.randint(0, n, (int(torch.poisson(torch.tensor(-n * math.log1p(-p))).item()),))
+    if not rescale:
+        return x.reshape(-1).index_fill(0, hits, 0.0).view_as(x)
     keep = torch.full((n,), 1.0 / (1.0 - p), dtype=x.dtype)
-    keep[torch.randint(0, n, (hits,))] = 0.0
+    keep[hits] = 0.0
     return x * keep.view_as(x)
 
 
@@ -42,12 +45,23 @@ class EnsembleLinear(nn.Module):
 
 
 class QEnsemble(nn.Module):
-    """Q(s, a) for every member: Linear → Dropout → LayerNorm → GELU per hidden layer (DroQ)."""
+    """Q(s, a) for every member: Linear → Dropout → LayerNorm → GELU per hidden layer (DroQ).
+
+    The first layer keeps its observation and action columns apart (`layers[0]` and
+    `action_in`: together one linear layer of [s, a]), so that the actor's loss, which
+    differentiates Q only with respect to the action, does not also compute a gradient for the
+    1144 observation inputs.
+    """
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], n: int, dropout: float, layer_norm: bool) -> None:
         super().__init__()
-        dims = [obs_dim + act_dim, *hidden]
+        dims = [obs_dim, *hidden]
         self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in zip(dims[:-1], dims[1:]))
+        bound = 1.0 / math.sqrt(obs_dim + act_dim)  # the initialisation of one layer over [s, a]
+        with torch.no_grad():
+            self.layers[0].weight.uniform_(-bound, bound)
+            self.layers[0].bias.uniform_(-bound, bound)
+        self.action_in = nn.Parameter(torch.empty(n, act_dim, hidden[0]).uniform_(-bound, bound))
         self.norm_weight = nn.ParameterList(nn.Parameter(torch.ones(n, 1, h)) for h in hidden)
         self.norm_bias = nn.ParameterList(nn.Parameter(torch.zeros(n, 1, h)) for h in hidden)
         self.head = EnsembleLinear(n, dims[-1], 1)
@@ -55,11 +69,13 @@ class QEnsemble(nn.Module):
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """Returns (n, B) Q-values."""
-        x = torch.cat([obs, act], dim=-1).unsqueeze(0).expand(self.n, -1, -1)
-        for layer, w, b in zip(self.layers, self.norm_weight, self.norm_bias):
+        x = obs.unsqueeze(0).expand(self.n, -1, -1)
+        for i, (layer, w, b) in enumerate(zip(self.layers, self.norm_weight, self.norm_bias)):
             x = layer(x)  # bfloat16 under autocast, and so stays until the head
+            if i == 0:
+                x = torch.baddbmm(x, act.unsqueeze(0).expand(self.n, -1, -1).to(x.dtype), self.action_in.to(x.dtype))
             if self.dropout > 0:
-                x = sparse_dropout(x, self.dropout, self.training)
+                x = sparse_dropout(x, self.dropout, self.training, rescale=not self.layer_norm)
             if self.layer_norm:
                 x = F.layer_norm(x, x.shape[-1:]) * w.to(x.dtype) + b.to(x.dtype)
             x = F.gelu(x)
