@@ -163,10 +163,12 @@ class PlannedExpert:
             weights[f] = HOVER_WEIGHTS
         return lower, upper, weights, set(playing)
 
-    def _solve_hand(self, t: int, hand: int, u0: np.ndarray, skip: frozenset = frozenset()) -> tuple[np.ndarray, set[int]]:
+    def _solve_hand(
+        self, t: int, hand: int, u0: np.ndarray, skip: frozenset = frozenset(), boxes=None
+    ) -> tuple[np.ndarray, set[int]]:
         """Returns one hand's actuator targets at step t and the pressing fingers it left out.
 
-        Fingers in `skip` hover. Warm-started from u0 (the last step's solution). Solving a
+        Fingers in `skip` hover; `boxes` are `_finger_boxes(t, skip)` when the caller has them. Warm-started from u0 (the last step's solution). Solving a
         stretch the warm start cannot reach from the neutral pose instead was tried: it plays
         more of the notes but strikes more neighbours, and scored lower.
         """
@@ -178,7 +180,7 @@ class PlannedExpert:
         def solve(lower, upper, weights, iterations):
             return kin.solve(lower[sl], upper[sl], weights[sl], u0, iterations=iterations, prior=prior)
 
-        lower, upper, weights, playing = self._finger_boxes(t, set(skip))
+        lower, upper, weights, playing = boxes or self._finger_boxes(t, set(skip))
         uh, err = solve(lower, upper, weights, self.ik_iterations * (3 if t == 0 else 1))
         far = {f for f in playing if f // 5 == hand and abs(err[f % 5, 1]) > MAX_MISS}
         if far:  # those fingers hover instead; solve again without them
@@ -197,8 +199,9 @@ class PlannedExpert:
         u = [np.zeros(N_HAND_ACTUATORS), np.zeros(N_HAND_ACTUATORS)]
         self.skipped_keys = np.zeros((steps, 88), dtype=bool)  # planned notes the IK left out
         for t in range(steps):
+            boxes = self._finger_boxes(t, set())  # both hands' boxes at once
             for hand in (0, 1):
-                uh, left_out = self._solve_hand(t, hand, u[hand])
+                uh, left_out = self._solve_hand(t, hand, u[hand], boxes=boxes)
                 self.skipped_keys[t] |= np.isin(self.plan.finger_of_key[t], list(left_out))
                 u[hand] = uh
                 out[t, hand * N_HAND_ACTUATORS : (hand + 1) * N_HAND_ACTUATORS] = uh

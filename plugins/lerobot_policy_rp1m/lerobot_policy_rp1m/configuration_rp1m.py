@@ -104,13 +104,18 @@ class Rp1mConfig(PreTrainedConfig):
             FeatureType.ACTION.value: NormalizationMode.IDENTITY,
         }
 
+    def _horizons(self):
+        from rp1m_bench.dataset.frames import Horizons  # the project's own windows
+
+        return Horizons(self.n_obs_steps, self.horizon)
+
     @property
     def observation_delta_indices(self) -> list[int]:
-        return list(range(1 - self.n_obs_steps, 1))
+        return self._horizons().obs_offsets().tolist()
 
     @property
     def action_delta_indices(self) -> list[int]:
-        return list(range(1 - self.n_obs_steps, 1 - self.n_obs_steps + self.horizon))
+        return self._horizons().action_offsets().tolist()
 
     @property
     def reward_delta_indices(self) -> None:

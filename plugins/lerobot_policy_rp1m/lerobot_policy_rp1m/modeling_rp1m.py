@@ -64,19 +64,11 @@ def _normalizers(config: Rp1mConfig, stats: dict | None):
 
 
 def dataset_actions(root: str | Path) -> Tensor:
-    """Returns every frame's action (N, A) from a LeRobotDataset v3 folder's parquet files."""
-    import numpy as np
-    import pyarrow.parquet as pq
+    """Returns every frame's action (N, A) of the LeRobotDataset at `root`."""
+    from rp1m_bench.dataset import open_dataset
+    from rp1m_bench.dataset.frames import read_columns
 
-    files = sorted((Path(root) / "data").rglob("*.parquet"))
-    if not files:
-        raise FileNotFoundError(f"no parquet data files under {Path(root) / 'data'}")
-    parts = []
-    for path in files:
-        column = pq.read_table(path, columns=[ACTION]).column(ACTION).combine_chunks()
-        if len(column):
-            parts.append(np.asarray(column.flatten(), dtype=np.float32).reshape(len(column), -1))
-    return torch.from_numpy(np.concatenate(parts))
+    return torch.from_numpy(read_columns(open_dataset(Path(root)), [ACTION])[ACTION].astype("float32"))
 
 
 class Rp1mPolicy(PreTrainedPolicy):
