@@ -104,3 +104,49 @@ def test_a_finger_beside_its_key_lifts_to_strike_again(monkeypatch):
         for f in mine:
             assert expert._kin[hand].fingertips(window[0, sl])[f, 2] < HOVER_Z - 0.01
             assert expert._kin[hand].fingertips(lifted[0, sl])[f, 2] > HOVER_Z - 0.002
+
+
+def test_a_finger_holding_its_key_keeps_its_posture(monkeypatch):
+    """The IK has many postures for one fingertip point; a held finger must not switch between
+    them mid-note (it lifts off the key on the way)."""
+    from rp1m_bench.experts import planned
+    from rp1m_bench.experts.planned import FINGER_ACTUATORS, PlannedExpert
+
+    env = PianoEnv(TWINKLE)
+    env.reset()
+
+    def jumps() -> np.ndarray:
+        expert = PlannedExpert()
+        expert.reset(env, seed=0)
+        out = []
+        for t in range(1, len(expert._targets)):
+            for hand in (0, 1):
+                for f in expert._held_fingers(t, hand):
+                    cols = [19 * hand + a for a in FINGER_ACTUATORS[f % 5]]
+                    out.append(np.abs(expert._targets[t, cols] - expert._targets[t - 1, cols]).max())
+        return np.array(out)
+
+    held = jumps()
+    monkeypatch.setattr(planned, "HOLD_PRIOR", 0.0)
+    free = jumps()
+    assert len(held) == len(free) > 100
+    assert np.mean(held > 0.5) < 0.03 and np.mean(held > 0.5) < 0.5 * np.mean(free > 0.5)
+
+
+def test_plan_gives_fewer_notes_to_a_costly_finger(monkeypatch):
+    from rp1m_bench.experts import plan as plan_module
+
+    notes = np.zeros((60, 88), dtype=bool)
+    for t in range(60):  # a melody wandering over a fifth, two steps a note
+        notes[t, 44 + [0, 2, 4, 5, 7, 5, 4, 2][(t // 2) % 8]] = True
+    key_y = np.linspace(-0.6, 0.6, 88)
+    offsets = np.array([[-0.05, -0.03, 0.0, 0.02, 0.04], [0.05, 0.03, 0.0, -0.02, -0.04]])
+
+    def thumb_notes() -> int:
+        fingers = make_plan(notes, Geometry(key_y, offsets), (0.0, -0.3)).finger_of_key
+        return int(np.sum(fingers % 5 == 0))
+
+    monkeypatch.setattr(plan_module, "FINGER_COST", np.zeros(5))
+    free = thumb_notes()
+    monkeypatch.setattr(plan_module, "FINGER_COST", np.array([1e-3, 0.0, 0.0, 0.0, 0.0]))
+    assert thumb_notes() < free

@@ -2,7 +2,8 @@
 
 Each struck key goes to a hand and a finger: the keys sounding at a step are split between the
 hands where it moves them least, each hand's keys go to fingers in keyboard order (thumb inside,
-little finger outside), and the hand sits where its fingers best cover its keys. Held keys keep
+little finger outside; the thumb, which misses most in the simulator, only where it fits clearly
+better), and the hand sits where its fingers best cover its keys. Held keys keep
 their finger. Idle hands and fingers move early to where they play next.
 """
 
@@ -15,6 +16,7 @@ import numpy as np
 
 RIGHT, LEFT = 0, 1
 MAX_SPAN = 0.16  # m between the outermost keys one hand takes
+FINGER_COST = np.array([3e-4, 0.0, 0.0, 0.0, 0.0])  # plan cost (m²) of a key given to thumb..little: the thumb misses most
 
 
 @dataclass(frozen=True)
@@ -50,7 +52,7 @@ def _choose(
             continue
         target = keys_y - offsets[fingers]
         y = float(np.mean(target)) * 0.9 + 0.1 * prev_y
-        cost = float(np.sum((target - y) ** 2)) + 0.02 * (y - prev_y) ** 2
+        cost = float(np.sum((target - y) ** 2)) + 0.02 * (y - prev_y) ** 2 + float(FINGER_COST[fingers].sum())
         if cost < best[0]:
             best = (cost, y, fingers)
     return best

@@ -2,7 +2,8 @@
 
 1. `plan.make_plan` assigns every note to a hand and finger and places the hands ahead of time;
 2. per step, fingertip targets (on the key and below its surface for pressing fingers, hovering
-   above their next key for the others) become actuator targets by bounded least-squares IK;
+   above their next key for the others) become actuator targets by bounded least-squares IK
+   (the forearm free to move where the fingers fit, a finger holding its key in its posture);
 3. `tracker.ServoTracker` turns the next few targets into controls with a model of each servo,
    so the slow forearm and wrist servos arrive on time;
 4. feedback: a pressing finger that came down beside its key is lifted for a step to strike
@@ -29,12 +30,14 @@ BLACK_X_RANGE = (-0.04, 0.008)  # anywhere along a black key, short of its front
 Y_SLACK = 0.002  # m a pressing fingertip may sit off its key's centre line
 MAX_MISS = 0.004  # m: a pressing finger further off its key than this is not used
 NEAR_NEXT_KEY = 0.03  # m: an idle finger hovers over its next key when the hand is this close
-TX_PRIOR = 1.0  # how firmly the IK keeps the forearm where the plan put the hand
+TX_PRIOR = 0.03  # how softly the IK keeps the forearm where the plan put the hand (it moves to fit the fingers)
 BLACK = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(88)])
 PRESS_WEIGHTS = np.array([3.0, 3.0, 3.0])
 HOVER_WEIGHTS = np.array([0.3, 0.5, 2.0])  # staying up matters most for an idle finger
 RESTRIKE_DY = 0.007  # m: a pressing finger this far off its (unpressed) key lifts and strikes again
 RESTRIKE_Z = 0.015  # m above the key top: ... when it is this low (stuck on a neighbour)
+HOLD_PRIOR = 0.01  # how firmly a finger holding its key keeps the last step's posture
+FINGER_ACTUATORS = [(2, 3, 4)] + [(2 + 3 * i, 3 + 3 * i, 4 + 3 * i) for i in range(1, 5)]  # within a hand's 19
 
 
 class PlannedExpert:
@@ -175,7 +178,11 @@ class PlannedExpert:
         kin = self._kin[hand]
         tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
         sl = slice(5 * hand, 5 * hand + 5)
-        prior = {TX: (tx, TX_PRIOR)}
+        prior = {}
+        if HOLD_PRIOR and t > 0:
+            for f in self._held_fingers(t, hand):
+                prior.update({j: (float(u0[j]), HOLD_PRIOR) for j in FINGER_ACTUATORS[f % 5]})
+        prior[TX] = (tx, TX_PRIOR)
 
         def solve(lower, upper, weights, iterations):
             return kin.solve(lower[sl], upper[sl], weights[sl], u0, iterations=iterations, prior=prior)
@@ -187,6 +194,12 @@ class PlannedExpert:
             lower, upper, weights, _ = self._finger_boxes(t, set(skip) | far)
             uh, _ = solve(lower, upper, weights, self.ik_iterations)
         return uh, far
+
+    def _held_fingers(self, t: int, hand: int) -> set[int]:
+        """Returns the fingers of `hand` that press at step t the key they pressed at t - 1."""
+        now, before = self.plan.finger_of_key[t], self.plan.finger_of_key[t - 1]
+        notes = self.env.song.notes
+        return {int(f) for k, f in enumerate(now) if f >= 0 and f // 5 == hand and before[k] == f and notes[t - 1][k]}
 
     def _solve_targets(self, song) -> np.ndarray:
         """Returns (T, 38) actuator targets: the IK solution of every step's fingertip boxes.
