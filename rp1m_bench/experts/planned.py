@@ -198,8 +198,8 @@ class PlannedExpert:
     def _held_fingers(self, t: int, hand: int) -> set[int]:
         """Returns the fingers of `hand` that press at step t the key they pressed at t - 1."""
         now, before = self.plan.finger_of_key[t], self.plan.finger_of_key[t - 1]
-        notes = self.env.song.notes
-        return {int(f) for k, f in enumerate(now) if f >= 0 and f // 5 == hand and before[k] == f and notes[t - 1][k]}
+        held = (now >= 0) & (now // 5 == hand) & (before == now) & self.env.song.notes[t - 1].astype(bool)
+        return set(now[held].tolist())
 
     def _solve_targets(self, song) -> np.ndarray:
         """Returns (T, 38) actuator targets: the IK solution of every step's fingertip boxes.
