@@ -35,6 +35,27 @@ def test_checkpoint_tensors_round_trip():
     np.testing.assert_array_equal(a.act(obs, deterministic=True), b.act(obs, deterministic=True))
 
 
+def test_checkpoints_in_the_older_critic_layout_still_resume():
+    """Checkpoints saved with the critics' first layer per member, (n, in, out), load unchanged."""
+    config = DroQConfig.load(overrides=TINY)
+    a, b = DroQ(10, 3, config, seed=0), DroQ(10, 3, config, seed=1)
+    batch = (torch.rand(16, 10), torch.rand(16, 3) * 2 - 1, torch.rand(16), torch.rand(16, 10), torch.ones(16))
+    a.update(*batch)
+    new = a.tensors()
+    old = {}
+    for key, value in new.items():
+        first = key.startswith(("critic", "target_critic"))  # of these, only layer 0 is (10, 64) / (64,)
+        if first and value.shape == (10, 64):
+            value = value.view(10, 2, 32).transpose(0, 1).contiguous()  # (n, in, out)
+        elif first and value.shape == (64,):
+            value = value.view(2, 1, 32)
+        old[key] = value
+    assert old["critic.layers.0.weight"].shape == (2, 10, 32)
+    b.load_tensors(old)
+    for key, value in new.items():
+        torch.testing.assert_close(b.tensors()[key], value, msg=key)
+
+
 def test_train_resume_and_seeded_repeat(tmp_path):
     config = DroQConfig.load(overrides=TINY)
     first = train_specialist(SONG, 120, tmp_path / "a", config, seed=3, eval_every=120, checkpoint_every=60,
@@ -132,8 +153,9 @@ def test_critic_first_layer_is_one_linear_layer_of_observation_and_action():
     q = QEnsemble(7, 3, [16, 16], n=2, dropout=0.0, layer_norm=True).eval()
     obs, act = torch.randn(5, 7), torch.randn(5, 3)
     first = q.layers[0]
-    weight = torch.cat([first.weight, q.action_in], dim=1)  # (n, 7 + 3, 16)
-    x = torch.baddbmm(first.bias, torch.cat([obs, act], -1).expand(2, -1, -1), weight)
+    per_member = first.weight.view(7, 2, 16).transpose(0, 1)  # (n, 7, 16)
+    weight = torch.cat([per_member, q.action_in], dim=1)  # (n, 7 + 3, 16)
+    x = torch.baddbmm(first.bias.view(2, 1, 16), torch.cat([obs, act], -1).expand(2, -1, -1), weight)
     for i, layer in enumerate(q.layers):
         if i:
             x = layer(x)

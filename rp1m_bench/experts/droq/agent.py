@@ -12,7 +12,7 @@ from torch.nn import functional as F
 
 from rp1m_bench import precision
 from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
-from rp1m_bench.experts.droq.networks import Actor, QEnsemble
+from rp1m_bench.experts.droq.networks import Actor, EnsembleInput, QEnsemble
 
 
 @dataclass
@@ -89,6 +89,8 @@ class DroQ:
         c = self.config
         alpha = self.log_alpha.exp().detach()
         mixed = lambda: precision.autocast(self.precision)  # noqa: E731  (networks return float32)
+        if self.precision == "bf16":  # cast once: the matmuls of all four forward passes use it
+            obs, next_obs = obs.to(torch.bfloat16), next_obs.to(torch.bfloat16)
         with torch.no_grad(), mixed():
             next_act, next_logp = self.actor(next_obs)
             next_q = self.target_critic(next_obs, next_act).min(dim=0).values
@@ -137,13 +139,21 @@ class DroQ:
         return out
 
     def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
-        """Restores what `tensors` returned."""
+        """Restores what `tensors` returned (also from checkpoints in the older critic layout)."""
+        tensors = self._upgrade(tensors)
         for prefix, module in self._modules().items():
             module.load_state_dict({k[len(prefix) + 1 :]: v for k, v in tensors.items() if k.startswith(prefix + ".")})
         with torch.no_grad():
             self.log_alpha.copy_(tensors["log_alpha"][0])
         for name, opt in self._optimizers().items():
             load_optimizer(opt, tensors, name)
+
+    def _upgrade(self, tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Converts the critics' first layer from the per-member layout of older checkpoints."""
+        names = [name for name, _ in self.critic.named_parameters()]
+        keys = {f"{net}.layers.0.{k}" for net in ("critic", "target_critic") for k in ("weight", "bias")}
+        keys |= {f"critic_opt.{names.index(f'layers.0.{k}')}.{m}" for k in ("weight", "bias") for m in ("exp_avg", "exp_avg_sq")}
+        return {k: EnsembleInput.upgrade(v) if k in keys else v for k, v in tensors.items()}
 
     def _modules(self) -> dict[str, torch.nn.Module]:
         return {"actor": self.actor, "critic": self.critic, "target_critic": self.target_critic}

@@ -44,23 +44,48 @@ class EnsembleLinear(nn.Module):
         return torch.baddbmm(self.bias, x, self.weight)
 
 
+class EnsembleInput(nn.Module):
+    """`n` linear layers of one shared input in a single GEMM: (B, in) -> (n, B, out).
+
+    The weight is stored as (in, n·out), so the ensemble's first layer is one (B, in) × (in, n·out)
+    matmul: no copy of the input per member, and one larger GEMM instead of a batch of small ones.
+    """
+
+    def __init__(self, n: int, fan_in: int, fan_out: int, bound: float) -> None:
+        super().__init__()
+        self.n, self.fan_out = n, fan_out
+        self.weight = nn.Parameter(torch.empty(fan_in, n * fan_out).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n * fan_out).uniform_(-bound, bound))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.addmm(self.bias, x, self.weight).view(x.shape[0], self.n, self.fan_out).transpose(0, 1)
+
+    @staticmethod
+    def upgrade(tensor: torch.Tensor) -> torch.Tensor:
+        """Returns a weight or bias (or its optimiser moment) saved in the older per-member layout,
+        (n, in, out) / (n, 1, out), in this layer's (in, n·out) / (n·out)."""
+        if tensor.ndim == 3 and tensor.shape[1] == 1:
+            return tensor.reshape(-1)
+        if tensor.ndim == 3:
+            return tensor.permute(1, 0, 2).reshape(tensor.shape[1], -1)
+        return tensor
+
+
 class QEnsemble(nn.Module):
     """Q(s, a) for every member: Linear → Dropout → LayerNorm → GELU per hidden layer (DroQ).
 
-    The first layer keeps its observation and action columns apart (`layers[0]` and
-    `action_in`: together one linear layer of [s, a]), so that the actor's loss, which
-    differentiates Q only with respect to the action, does not also compute a gradient for the
-    1144 observation inputs.
+    The first layer keeps its observation and action columns apart (`layers[0]`, one GEMM for
+    all members, and `action_in`: together one linear layer of [s, a]), so that the actor's loss,
+    which differentiates Q only with respect to the action, does not also compute a gradient for
+    the 1144 observation inputs.
     """
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], n: int, dropout: float, layer_norm: bool) -> None:
         super().__init__()
         dims = [obs_dim, *hidden]
-        self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in zip(dims[:-1], dims[1:]))
         bound = 1.0 / math.sqrt(obs_dim + act_dim)  # the initialisation of one layer over [s, a]
-        with torch.no_grad():
-            self.layers[0].weight.uniform_(-bound, bound)
-            self.layers[0].bias.uniform_(-bound, bound)
+        self.layers = nn.ModuleList([EnsembleInput(n, obs_dim, hidden[0], bound)])
+        self.layers.extend(EnsembleLinear(n, a, b) for a, b in zip(dims[1:-1], dims[2:]))
         self.action_in = nn.Parameter(torch.empty(n, act_dim, hidden[0]).uniform_(-bound, bound))
         self.norm_weight = nn.ParameterList(nn.Parameter(torch.ones(n, 1, h)) for h in hidden)
         self.norm_bias = nn.ParameterList(nn.Parameter(torch.zeros(n, 1, h)) for h in hidden)
@@ -69,7 +94,7 @@ class QEnsemble(nn.Module):
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """Returns (n, B) Q-values."""
-        x = obs.unsqueeze(0).expand(self.n, -1, -1)
+        x = obs
         for i, (layer, w, b) in enumerate(zip(self.layers, self.norm_weight, self.norm_bias)):
             x = layer(x)  # bfloat16 under autocast, and so stays until the head
             if i == 0:
