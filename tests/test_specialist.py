@@ -100,6 +100,15 @@ def test_replay_next_observations_across_episodes_and_wraparound(tmp_path):
     other = ReplayBuffer(5, 1, 1)
     other.load(tmp_path / "r.safetensors")
     np.testing.assert_array_equal(other._next_obs(np.arange(5)), buf._next_obs(np.arange(5)))
+    # a run resumed to more steps (a larger buffer) or into a smaller one: oldest first, newest kept
+    for capacity, expected in ((9, {2: 3, 10: 11, 11: 12, 12: 13, 13: 14}), (3, {11: 12, 12: 13, 13: 14})):
+        resized = ReplayBuffer(capacity, 1, 1)
+        resized.load(tmp_path / "r.safetensors")
+        n = resized.size
+        assert n == len(expected) and resized.cursor == n % capacity
+        assert dict(zip(resized.obs[:n, 0].tolist(), resized._next_obs(np.arange(n))[:, 0].tolist())) == expected
+        resized.add([14], [0.0], 0.0, [15], 1.0, last=True)  # the stream goes on where it stopped
+        assert resized._next_obs(np.array([(n - 1) % capacity]))[0, 0] == 14
 
 
 @pytest.mark.slow

@@ -74,11 +74,23 @@ class ReplayBuffer:
         )
 
     def load(self, path: Path) -> None:
+        """Restores what `save` wrote. Into a buffer of another capacity (a run resumed to more
+        steps sizes its buffer to them), the transitions are laid out oldest first, keeping the
+        newest `capacity` of them, so that each slot's successor is still its next observation."""
         data = load_file(str(path))
-        n = len(data["reward"])
-        for name in ("obs", "action", "reward", "discount"):
-            getattr(self, name)[:n] = data[name]
-        self.last[:n] = data["last"].astype(bool)
-        self.final_obs = {int(s): o for s, o in zip(data["final_slots"], data["final_obs"])}
+        n, cursor = len(data["reward"]), int(data["cursor"][0])
+        finals = {int(s): o for s, o in zip(data["final_slots"], data["final_obs"])}
+        names = ("obs", "action", "reward", "discount", "last")
+        if n == self.capacity or (cursor == n and n < self.capacity):  # the saved layout fits as it is
+            for name in names:
+                getattr(self, name)[:n] = data[name]
+            self.final_obs, self.size, self.cursor = finals, n, cursor % self.capacity
+        else:
+            order = (cursor % max(n, 1) + np.arange(n)) % max(n, 1)  # saved slots, oldest first
+            keep = order[max(0, n - self.capacity):]
+            for name in names:
+                getattr(self, name)[: len(keep)] = data[name][keep]
+            new_slot = {int(old): new for new, old in enumerate(keep)}
+            self.final_obs = {new_slot[s]: o for s, o in finals.items() if s in new_slot}
+            self.size, self.cursor = len(keep), len(keep) % self.capacity
         self._pending = data["pending"] if len(data["pending"]) else None
-        self.size, self.cursor = n, int(data["cursor"][0])
