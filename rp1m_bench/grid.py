@@ -85,10 +85,14 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
     submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
                                  seed=seed, results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "grid": want, "checkpoint": str(run.out / "checkpoint"),
-            "train_samples_per_second": round(run.samples_per_second, 1), "results": submission["results"],
-            "submission": submission}
+            "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
     _write(path, cell)
     return cell
+
+
+def _results(cell: dict) -> dict:
+    """A cell's scores: its submission's (policy cells) or its own (the floors)."""
+    return cell["submission"]["results"] if "submission" in cell else cell["results"]
 
 
 def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
@@ -101,8 +105,9 @@ def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
         groups.setdefault((floor["policy"], 0), []).append(floor)
     for (policy, songs), members in sorted(groups.items()):
         for split, key in SPLIT_KEYS.items():
-            f1 = [m["results"][key]["f1"] for m in members]
-            onset = [m["results"][key].get("onset_f1", float("nan")) for m in members]
+            scores = [_results(m)[key] for m in members]
+            f1 = [r["f1"] for r in scores]
+            onset = [r.get("onset_f1", float("nan")) for r in scores]
             budget = members[0].get("grid", {})
             rows.append({"policy": policy, "songs": songs or None, "split": split, "f1": float(np.mean(f1)),
                          "f1_std": float(np.std(f1)), "onset_f1": float(np.mean(onset)), "seeds": len(members),
@@ -187,19 +192,19 @@ def run_grid(settings: GridSettings) -> dict:
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
                "f1_mean": float(table["f1"].mean()),
                "expert": collection_info(settings.root).get("request", {}).get("expert")}
-    floors = []
     for actor in FLOORS:
         for seed in settings.seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
             if not path.exists():
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
-            floors.append(json.loads(path.read_text()))
     for p in settings.policies:
         for n in settings.songs:
             for s in settings.seeds:
                 run_cell(settings, p, n, s)
     # the table shows every finished cell in the folder, also those of earlier runs with other budgets
+    # and the floors of every seed scored so far, whichever seeds this invocation asked for
     cells = [json.loads(path.read_text()) for path in sorted((settings.results / "cells").glob("*.json"))]
+    floors = [c for c in cells if c["policy"] in FLOORS]
     cells = [c for c in cells if "grid" in c]
     rows = table_rows(cells, floors)
     settings.results.mkdir(parents=True, exist_ok=True)

@@ -138,7 +138,8 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     assert "| bc-mlp |" in table and "| none |" in table and "- bc-mlp: 3 steps, batch 16" in table
     assert (tmp_path / "results" / "f1_vs_songs.png").stat().st_size > 1000
     cell = json.loads((tmp_path / "results" / "cells" / "bc-mlp-2-s0.json").read_text())
-    assert cell["results"]["in_distribution"]["f1"] == next(
+    assert "results" not in cell  # its scores are its submission's, stored once
+    assert cell["submission"]["results"]["in_distribution"]["f1"] == next(
         r["f1"] for r in rows if (r["policy"], r["songs"], r["split"]) == ("bc-mlp", 2, "id"))
     # the cell's submission verifies against its checkpoint
     verify(tmp_path / "results" / "submissions" / "bc-mlp-2-s0.json", Path(cell["checkpoint"]), workers=1,
