@@ -35,25 +35,43 @@ def test_checkpoint_tensors_round_trip():
     np.testing.assert_array_equal(a.act(obs, deterministic=True), b.act(obs, deterministic=True))
 
 
-def test_checkpoints_in_the_older_critic_layout_still_resume():
-    """Checkpoints saved with the critics' first layer per member, (n, in, out), load unchanged."""
+def test_checkpoints_in_the_older_critic_layouts_still_resume():
+    """Checkpoints saved with the critics' first layer per member, (n, in, out), or before that as
+    one layer over [observation, action], (n, in + act, out), load to the same state."""
     config = DroQConfig.load(overrides=TINY)
-    a, b = DroQ(10, 3, config, seed=0), DroQ(10, 3, config, seed=1)
+    a = DroQ(10, 3, config, seed=0)
     batch = (torch.rand(16, 10), torch.rand(16, 3) * 2 - 1, torch.rand(16), torch.rand(16, 10), torch.ones(16))
     a.update(*batch)
     new = a.tensors()
-    old = {}
+    names = [n for n, _ in a.critic.named_parameters()]
+    first, act_in = names.index("layers.0.weight"), names.index("action_in")
+    per_member = {}
     for key, value in new.items():
-        first = key.startswith(("critic", "target_critic"))  # of these, only layer 0 is (10, 64) / (64,)
-        if first and value.shape == (10, 64):
+        net, _, rest = key.partition(".")
+        in_first = rest in ("layers.0.weight", "layers.0.bias") or (net == "critic_opt" and rest.split(".")[0] in
+                                                                    (str(first), str(first + 1)))
+        if in_first and value.shape == (10, 64):
             value = value.view(10, 2, 32).transpose(0, 1).contiguous()  # (n, in, out)
-        elif first and value.shape == (64,):
+        elif in_first and value.shape == (64,):
             value = value.view(2, 1, 32)
-        old[key] = value
-    assert old["critic.layers.0.weight"].shape == (2, 10, 32)
-    b.load_tensors(old)
-    for key, value in new.items():
-        torch.testing.assert_close(b.tensors()[key], value, msg=key)
+        per_member[key] = value
+    assert per_member["critic.layers.0.weight"].shape == (2, 10, 32)
+    joint = {k: v for k, v in per_member.items() if not k.startswith("critic_opt.") and not k.endswith("action_in")}
+    for net in ("critic", "target_critic"):
+        joint[f"{net}.layers.0.weight"] = torch.cat([per_member[f"{net}.layers.0.weight"], per_member[f"{net}.action_in"]], 1)
+    old_names = [n for n in names if n != "action_in"]
+    for i, name in enumerate(old_names):
+        for stat in ("step", "exp_avg", "exp_avg_sq"):
+            value = per_member[f"critic_opt.{names.index(name)}.{stat}"]
+            if name == "layers.0.weight" and stat != "step":
+                value = torch.cat([value, per_member[f"critic_opt.{act_in}.{stat}"]], 1)
+            joint[f"critic_opt.{i}.{stat}"] = value
+    assert joint["critic.layers.0.weight"].shape == (2, 13, 32)
+    for old in (per_member, joint):
+        b = DroQ(10, 3, config, seed=1)
+        b.load_tensors(old)
+        for key, value in new.items():
+            torch.testing.assert_close(b.tensors()[key], value, msg=key)
 
 
 def test_train_resume_and_seeded_repeat(tmp_path):

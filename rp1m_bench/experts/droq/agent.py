@@ -149,11 +149,29 @@ class DroQ:
             load_optimizer(opt, tensors, name)
 
     def _upgrade(self, tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """Converts the critics' first layer from the per-member layout of older checkpoints."""
+        """Converts the critics' first layer of older checkpoints: one (n, obs + act, h) weight
+        (before `action_in`), then per-member (n, obs, h) (before `EnsembleInput`)."""
         names = [name for name, _ in self.critic.named_parameters()]
+        pid = {name: i for i, name in enumerate(names)}
+        tensors = dict(tensors)
+        if "critic.action_in" not in tensors:
+            obs_dim = self.critic.layers[0].weight.shape[0]
+            for net in ("critic", "target_critic"):
+                w = tensors[f"{net}.layers.0.weight"]
+                tensors[f"{net}.layers.0.weight"], tensors[f"{net}.action_in"] = w[:, :obs_dim], w[:, obs_dim:]
+            old_names = [n for n in names if n != "action_in"]  # the parameter order without it
+            moments = {k: tensors.pop(k) for k in [k for k in tensors if k.startswith("critic_opt.")]}
+            for key, value in moments.items():
+                _, i, stat = key.split(".", 2)
+                name = old_names[int(i)]
+                if name == "layers.0.weight" and stat != "step":
+                    value, tensors[f"critic_opt.{pid['action_in']}.{stat}"] = value[:, :obs_dim], value[:, obs_dim:]
+                elif name == "layers.0.weight":
+                    tensors[f"critic_opt.{pid['action_in']}.{stat}"] = value
+                tensors[f"critic_opt.{pid[name]}.{stat}"] = value
         keys = {f"{net}.layers.0.{k}" for net in ("critic", "target_critic") for k in ("weight", "bias")}
-        keys |= {f"critic_opt.{names.index(f'layers.0.{k}')}.{m}" for k in ("weight", "bias") for m in ("exp_avg", "exp_avg_sq")}
-        return {k: EnsembleInput.upgrade(v) if k in keys else v for k, v in tensors.items()}
+        keys |= {f"critic_opt.{pid[f'layers.0.{k}']}.{m}" for k in ("weight", "bias") for m in ("exp_avg", "exp_avg_sq")}
+        return {k: EnsembleInput.upgrade(v).contiguous() if k in keys else v for k, v in tensors.items()}
 
     def _modules(self) -> dict[str, torch.nn.Module]:
         return {"actor": self.actor, "critic": self.critic, "target_critic": self.target_critic}
