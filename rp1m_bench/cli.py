@@ -9,16 +9,8 @@ import warnings
 from pathlib import Path
 
 from rp1m_bench.errors import Rp1mError
-
-
-def _console(stderr: bool = False):
-    from rich.console import Console
-
-    console = Console(stderr=stderr)
-    if not console.is_terminal:  # piped or captured: do not cut song ids at 80 columns
-        console = Console(stderr=stderr, width=160)
-    return console
-
+from rp1m_bench.progress import console as _console
+from rp1m_bench.progress import report_errors as _report_errors
 
 # -- songs ------------------------------------------------------------------------------------
 
@@ -66,12 +58,6 @@ def _cmd_songs(args) -> int:
         _console().print(table)
     _report_errors(errors)
     return 1 if errors else 0
-
-
-def _report_errors(errors: dict[str, str]) -> None:
-    console = _console(stderr=True)
-    for message in errors.values():
-        console.print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)
 
 
 # -- eval -------------------------------------------------------------------------------------
@@ -164,52 +150,13 @@ def _fmt(value) -> str:
 # -- specialists ------------------------------------------------------------------------------
 
 
-def run_specialists(
-    songs: list[str],
-    steps: int,
-    out: Path,
-    reward: str = "ot",
-    seed: int = 0,
-    overrides: dict | None = None,
-    eval_every: int = 10_000,
-    wandb_mode: str = "offline",
-    ray_address: str | None = None,
-) -> dict[str, dict]:
-    """Trains one specialist per song (in `out/<song>`), locally or one Ray task per song."""
-    from rp1m_bench.experts.droq.agent import DroQConfig
-
-    config = DroQConfig.load(overrides=overrides)
-    folders = {song: Path(out) / song.replace(":", "_").replace("/", "_").replace("#", "-") for song in songs}
-    if len(songs) == 1 and ray_address is None:
-        folders = {songs[0]: Path(out)}
-
-    def one(song: str) -> dict:
-        from rp1m_bench.experts.droq.train import train_specialist
-
-        result = train_specialist(
-            song, steps, folders[song], config, seed, reward, eval_every, wandb_mode=wandb_mode,
-            progress=ray_address is None, threads=1 if ray_address else None,
-        )
-        last = result.history[-1] if result.history else {}
-        return {"out": str(result.out), "steps": result.steps, "f1": last.get("f1"),
-                "env_steps_per_second": result.env_steps_per_second}
-
-    if ray_address is None:
-        return {song: one(song) for song in songs}
-    from rp1m_bench.parallel import fan_out
-
-    results = {}
-    for song, out in fan_out(one, {song: (song,) for song in songs}, ray_address=ray_address):
-        # one failed song does not stop the others
-        results[song] = {"error": str(out).splitlines()[-1]} if isinstance(out, Exception) else out
-    return {song: results[song] for song in songs}
-
-
 def _cmd_specialist(args) -> int:
     if not (args.song or args.songs):
         raise Rp1mError("specialist train needs --song ID (or --songs ID ...)")
     overrides = dict(_parse_override(o) for o in args.set or [])
-    results = run_specialists(
+    from rp1m_bench.experts.droq.train import train_specialists
+
+    results = train_specialists(
         args.songs or [args.song], args.steps, args.out, args.reward, args.seed, overrides,
         args.eval_every, args.wandb_mode, args.ray_address,
     )
@@ -398,49 +345,9 @@ def _cmd_render(args) -> int:
 # -- demo -------------------------------------------------------------------------------------
 
 
-def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int = 1500, rollouts: int = 1,
-             workers: int | None = None) -> dict:
-    """The README's main job on a small embedded default: collect → train → evaluate → table → leaderboard.
-
-    Collects the first nested subset of the pool (12 songs) with the training-free expert into
-    `out/rp1m`, trains `policy` for `steps` on it, scores it on the in-distribution and
-    out-of-distribution songs beside the none/random floors, and renders the table and leaderboard.
-    """
-    import shutil
-
-    from rp1m_bench.dataset import DEFAULT_EXPERT, collect
-    from rp1m_bench.grid import GridSettings, run_grid
-    from rp1m_bench.leaderboard import render
-    from rp1m_bench.music.splits import split_songs, subsets
-
-    console = _console()
-    console.rule("[bold]rp1m-bench demo: collect → train → evaluate → leaderboard")
-    for split in ("train", "id", "ood"):
-        ids = split_songs(split)
-        console.print(f"[bold]{split}[/bold]: {len(ids)} songs, e.g. {', '.join(ids[:3])}")
-    n = subsets()[0]
-    console.print(f"nested training subsets: {subsets()}; the demo uses the first {n} songs")
-    out = Path(out)
-    console.rule(f"1. collect {n} songs × {rollouts} rollout(s) with `{DEFAULT_EXPERT}`")
-    collected = collect(split_songs("train", n), rollouts, DEFAULT_EXPERT, root=out / "rp1m", workers=workers)
-    console.print(f"{collected.episodes} episodes, {collected.frames:,} frames in {collected.root}")
-    _report_errors(collected.errors)
-    console.rule(f"2–3. train {policy} for {steps} steps, score it on both splits beside the floors")
-    settings = GridSettings(policies=[policy], songs=[n], steps=steps, root=out / "rp1m", runs=out / "runs",
-                            results=out / "results", workers=workers)
-    table = run_grid(settings)
-    console.print((out / "results" / "table.md").read_text(), highlight=False)
-    console.rule("4. leaderboard")
-    board = out / "leaderboard"
-    (board / "submissions").mkdir(parents=True, exist_ok=True)
-    for path in (out / "results" / "submissions").glob("*.json"):
-        shutil.copy(path, board / "submissions" / path.name)
-    for path in render(board):
-        console.print(f"wrote {path}")
-    return {"collected": collected.to_json(), "rows": table["rows"], "leaderboard": str(board)}
-
-
 def _cmd_demo(args) -> int:
+    from rp1m_bench.demo import run_demo
+
     report = run_demo(args.out, args.policy, args.steps, args.rollouts, args.workers)
     return 1 if report["collected"]["errors"] else 0
 

@@ -1,4 +1,4 @@
-"""The one progress bar long loops show (songs, shards, steps)."""
+"""What long work shows in the terminal: the one progress bar (songs, shards, steps), the console."""
 
 from __future__ import annotations
 
@@ -26,3 +26,18 @@ class progress_bar:
     def __exit__(self, *exc) -> None:
         if self.enabled:
             self._bar.__exit__(*exc)
+
+
+def console(stderr: bool = False):
+    """A rich console; piped or captured output is not cut at 80 columns (song ids are long)."""
+    from rich.console import Console
+
+    out = Console(stderr=stderr)
+    return out if out.is_terminal else Console(stderr=stderr, width=160)
+
+
+def report_errors(errors: dict[str, str]) -> None:
+    """Prints one red line per failed input on stderr."""
+    err = console(stderr=True)
+    for message in errors.values():
+        err.print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)

@@ -132,10 +132,10 @@ def test_replay_next_observations_across_episodes_and_wraparound(tmp_path):
 @pytest.mark.slow
 def test_specialists_fan_out_over_ray(tmp_path):
     pytest.importorskip("ray")
-    from rp1m_bench.cli import run_specialists
+    from rp1m_bench.experts.droq.train import train_specialists
 
     songs = ["robopianist:TwinkleTwinkleRousseau#0", "robopianist:CMajorScaleTwoHands#0"]
-    results = run_specialists(songs, 40, tmp_path, overrides={**TINY, "warmup_steps": 20}, eval_every=40,
+    results = train_specialists(songs, 40, tmp_path, overrides={**TINY, "warmup_steps": 20}, eval_every=40,
                               wandb_mode="disabled", ray_address="local")
     assert set(results) == set(songs)
     for song, result in results.items():

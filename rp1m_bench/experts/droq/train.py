@@ -167,6 +167,43 @@ def train_specialist(
     return TrainResult(song, step, state["history"], out, rate)
 
 
+def train_specialists(
+    songs: list[str],
+    steps: int,
+    out: Path,
+    reward: str = "ot",
+    seed: int = 0,
+    overrides: dict | None = None,
+    eval_every: int = 10_000,
+    wandb_mode: str = "offline",
+    ray_address: str | None = None,
+) -> dict[str, dict]:
+    """Trains one specialist per song (in `out/<song>`), locally or one Ray task per song."""
+    config = DroQConfig.load(overrides=overrides)
+    folders = {song: Path(out) / song.replace(":", "_").replace("/", "_").replace("#", "-") for song in songs}
+    if len(songs) == 1 and ray_address is None:
+        folders = {songs[0]: Path(out)}
+
+    def one(song: str) -> dict:
+        result = train_specialist(
+            song, steps, folders[song], config, seed, reward, eval_every, wandb_mode=wandb_mode,
+            progress=ray_address is None, threads=1 if ray_address else None,
+        )
+        last = result.history[-1] if result.history else {}
+        return {"out": str(result.out), "steps": result.steps, "f1": last.get("f1"),
+                "env_steps_per_second": result.env_steps_per_second}
+
+    if ray_address is None:
+        return {song: one(song) for song in songs}
+    from rp1m_bench.parallel import fan_out
+
+    results = {}
+    for song, done in fan_out(one, {song: (song,) for song in songs}, ray_address=ray_address):
+        # one failed song does not stop the others
+        results[song] = {"error": str(done).splitlines()[-1]} if isinstance(done, Exception) else done
+    return {song: results[song] for song in songs}
+
+
 def _save_checkpoint(ckpt: Path, agent: DroQ, buffer: ReplayBuffer, state: dict) -> None:
     tensors = agent.tensors()
     tensors["torch_rng"] = torch.get_rng_state()
