@@ -279,7 +279,7 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_benchmark(args) -> int:
-    from rp1m_bench.grid import GridSettings, run_grid
+    from rp1m_bench.grid import GridSettings, load_budgets, run_grid
 
     settings = GridSettings(
         policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
@@ -287,6 +287,7 @@ def _cmd_benchmark(args) -> int:
         diffusion_inference=None if args.diffusion_inference == "ddpm" else args.diffusion_inference,
         workers=args.workers, overrides=dict(_parse_override(o) for o in args.set or []),
         collect=not args.no_collect, rollouts=args.rollouts,
+        budgets=load_budgets(args.budgets) if args.budgets else {},
     )
     out = run_grid(settings)
     print((args.results / "table.md").read_text())
@@ -466,6 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--results", type=Path, default=Path("benchmarks/results/grid"))
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="config overrides for every policy of this run")
+    p.add_argument("--budgets", type=Path, default=None, metavar="YAML",
+                   help="per-policy steps / batch_size / seeds / overrides over the flags above "
+                        "(configs/grid_cpu.yaml: the committed table's)")
     p.add_argument("--rollouts", type=int, default=2, help="rollouts per song when songs must be collected first")
     p.add_argument("--no-collect", action="store_true", help="fail instead of collecting songs the dataset lacks")
     p.set_defaults(func=_cmd_benchmark)

@@ -24,6 +24,50 @@ FLOORS = ("none", "random")
 SPLIT_KEYS = {"id": "in_distribution", "ood": "out_of_distribution"}
 
 
+BUDGET_KEYS = ("steps", "batch_size", "seeds", "overrides")
+
+
+def load_budgets(path: Path) -> dict[str, dict]:
+    """Reads per-policy training budgets (YAML: policy -> steps, batch_size, seeds, overrides)."""
+    import yaml
+
+    from policies import REGISTRY
+    from rp1m_bench.errors import Rp1mError
+
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise Rp1mError(f"{path}: cannot read the budgets file: {exc}") from None
+    if not isinstance(data, dict):
+        raise Rp1mError(f"{path}: expected a mapping of policy name -> budget, got {type(data).__name__}")
+    for policy, budget in data.items():
+        if policy not in REGISTRY:
+            raise Rp1mError(f"{path}: unknown policy {policy!r}; known: {sorted(REGISTRY)}")
+        unknown = sorted(set(budget or {}) - set(BUDGET_KEYS))
+        if unknown:
+            raise Rp1mError(f"{path}: {policy}: unknown budget keys {unknown}; known: {list(BUDGET_KEYS)}")
+        budget = budget or {}
+        checks = {
+            "steps": lambda v: isinstance(v, int) and v > 0,
+            "batch_size": lambda v: v is None or (isinstance(v, int) and v > 0),
+            "seeds": lambda v: isinstance(v, list) and v and all(isinstance(x, int) for x in v),
+            "overrides": lambda v: isinstance(v, dict),
+        }
+        for key, ok in checks.items():
+            if key in budget and not ok(budget[key]):
+                raise Rp1mError(f"{path}: {policy}: bad {key} {budget[key]!r} (steps and batch_size: positive "
+                                "integers, seeds: a list of integers, overrides: a mapping)")
+    return {policy: dict(budget or {}) for policy, budget in data.items()}
+
+
+@dataclass
+class Budget:
+    steps: int
+    batch_size: int | None
+    seeds: list[int]
+    overrides: dict
+
+
 @dataclass
 class GridSettings:
     policies: list[str]
@@ -40,6 +84,13 @@ class GridSettings:
     overrides: dict = field(default_factory=dict)  # config overrides for every policy of this run
     collect: bool = True  # collect the songs the dataset lacks first (the default expert), so one command suffices
     rollouts: int = 2
+    budgets: dict[str, dict] = field(default_factory=dict)  # per policy, over the values above (`load_budgets`)
+
+    def budget(self, policy: str) -> Budget:
+        """The steps, batch size, seeds and config overrides one policy trains with."""
+        mine = self.budgets.get(policy, {})
+        return Budget(mine.get("steps", self.steps), mine.get("batch_size", self.batch_size),
+                      list(mine.get("seeds", self.seeds)), {**self.overrides, **mine.get("overrides", {})})
 
     def inference(self, policy: str) -> str | None:
         return self.diffusion_inference if policy.startswith("dp") else None
@@ -70,15 +121,16 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
     from rp1m_bench.train import TrainSettings, train
 
     path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
-    want = {"steps": settings.steps, "batch_size": settings.batch_size, "inference": settings.inference(policy),
-            **({"overrides": settings.overrides} if settings.overrides else {})}
+    budget = settings.budget(policy)
+    want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
+            **({"overrides": budget.overrides} if budget.overrides else {})}
     if path.exists():
         cell = json.loads(path.read_text())
         if cell.get("grid") == want:
             return cell
-    run = train(TrainSettings(policy=policy, songs=songs, steps=settings.steps, seed=seed, root=settings.root,
-                              out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=settings.batch_size,
-                              overrides=settings.overrides, eval_songs=0, wandb_mode="disabled",
+    run = train(TrainSettings(policy=policy, songs=songs, steps=budget.steps, seed=seed, root=settings.root,
+                              out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=budget.batch_size,
+                              overrides=budget.overrides, eval_songs=0, wandb_mode="disabled",
                               progress=settings.progress))
     inference = settings.inference(policy)
     results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=settings.progress)
@@ -192,14 +244,15 @@ def run_grid(settings: GridSettings) -> dict:
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
                "f1_mean": float(table["f1"].mean()),
                "expert": collection_info(settings.root).get("request", {}).get("expert")}
+    seeds = sorted({s for p in settings.policies for s in settings.budget(p).seeds})
     for actor in FLOORS:
-        for seed in settings.seeds:
+        for seed in seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
             if not path.exists():
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
     for p in settings.policies:
         for n in settings.songs:
-            for s in settings.seeds:
+            for s in settings.budget(p).seeds:
                 run_cell(settings, p, n, s)
     # the table shows every finished cell in the folder, also those of earlier runs with other budgets
     # and the floors of every seed scored so far, whichever seeds this invocation asked for
@@ -212,7 +265,7 @@ def run_grid(settings: GridSettings) -> dict:
         _write(settings.results / "submissions" / f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json",
                cell["submission"])
     (settings.results / "table.md").write_text(markdown(rows, settings, dataset))
-    _write(settings.results / "table.json", {"dataset": dataset, "steps": settings.steps, "seeds": settings.seeds,
-                                             "diffusion_inference": settings.diffusion_inference, "rows": rows})
+    # each row carries its own budget (steps, batch size, seeds, inference, overrides)
+    _write(settings.results / "table.json", {"dataset": dataset, "rows": rows})
     plot(rows, settings.results / "f1_vs_songs.png")
     return {"rows": rows, "dataset": dataset}

@@ -2,6 +2,7 @@
 
 import copy
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -151,6 +152,30 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     monkeypatch.setattr("rp1m_bench.train.train", no_training)
     again = grid.run_grid(settings)
     assert again["rows"] == rows
+
+
+def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
+    """One budgets file sets each policy's steps, batch and seeds; the floors cover every seed."""
+    from rp1m_bench import grid
+    from rp1m_bench.errors import Rp1mError
+
+    path = tmp_path / "budgets.yaml"
+    path.write_text("bc-mlp: {steps: 2, batch_size: 8, seeds: [0, 1], overrides: {hidden_dims: [16]}}\n")
+    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=999, root=world["root"], runs=tmp_path / "runs",
+                                 results=tmp_path / "results", workers=1, progress=False,
+                                 budgets=grid.load_budgets(path))
+    rows = grid.run_grid(settings)["rows"]
+    cells = tmp_path / "results" / "cells"
+    for seed in (0, 1):
+        cell = json.loads((cells / f"bc-mlp-2-s{seed}.json").read_text())
+        assert cell["grid"] == {"steps": 2, "batch_size": 8, "inference": None, "overrides": {"hidden_dims": [16]}}
+        assert (cells / f"none-s{seed}.json").exists() and (cells / f"random-s{seed}.json").exists()
+    assert {r["seeds"] for r in rows if r["policy"] == "bc-mlp"} == {2}
+    for text, problem in (("bc-mlp: {step: 2}", "unknown budget keys ['step']"), ("dp-x: {steps: 2}", "unknown policy 'dp-x'"),
+                          ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3")):
+        path.write_text(text)
+        with pytest.raises(Rp1mError, match=re.escape(problem)):
+            grid.load_budgets(path)
 
 
 def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
