@@ -139,7 +139,7 @@ class DroQ:
         return out
 
     def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
-        """Restores what `tensors` returned (also from checkpoints in the older critic layout)."""
+        """Restores what `tensors` returned (also from checkpoints in the older critic layouts)."""
         tensors = self._upgrade(tensors)
         for prefix, module in self._modules().items():
             module.load_state_dict({k[len(prefix) + 1 :]: v for k, v in tensors.items() if k.startswith(prefix + ".")})
