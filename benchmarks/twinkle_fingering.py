@@ -16,6 +16,7 @@ from pathlib import Path
 
 SONG = "robopianist:TwinkleTwinkleRousseau#0"
 REWARDS = ("ot", "human", "none")
+REFERENCE = {"ot": 0.976, "human": 0.994, "none": 0.29}  # RoboPianist PR #24, F1 at 3M steps
 
 
 def _train(args: tuple) -> list[dict]:
@@ -35,12 +36,14 @@ def plot(histories: dict[str, list[dict]], path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for reward, history in histories.items():
-        ax.plot([h["step"] for h in history], [h["f1"] for h in history], marker="o", label=reward)
+        line, = ax.plot([h["step"] for h in history], [h["f1"] for h in history], marker="o", label=reward)
+        ax.axhline(REFERENCE[reward], color=line.get_color(), linestyle="--", linewidth=0.8,
+                   label=f"{reward}: reference at 3M steps")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("key-press F1")
     ax.set_title("DroQ specialists on TwinkleTwinkleRousseau, by fingering reward")
     ax.set_ylim(0, 1)
-    ax.legend()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 0.93))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
