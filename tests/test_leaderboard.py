@@ -170,7 +170,12 @@ def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
         cell = json.loads((cells / f"bc-mlp-2-s{seed}.json").read_text())
         assert cell["grid"] == {"steps": 2, "batch_size": 8, "inference": None, "overrides": {"hidden_dims": [16]}}
         assert (cells / f"none-s{seed}.json").exists() and (cells / f"random-s{seed}.json").exists()
-    assert {r["seeds"] for r in rows if r["policy"] == "bc-mlp"} == {2}
+    assert {r["seeds"] for r in rows if r["policy"] in ("bc-mlp", "none", "random")} == {2}
+    one_seed = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, batch_size=8, root=world["root"],
+                                 runs=tmp_path / "runs", results=tmp_path / "results", workers=1, progress=False,
+                                 overrides={"hidden_dims": [16]})
+    again = grid.run_grid(one_seed)["rows"]  # seed 0 only, a finished cell: the table still has both floors
+    assert {r["seeds"] for r in again if r["policy"] in ("none", "random")} == {2}
     for text, problem in (("bc-mlp: {step: 2}", "unknown budget keys ['step']"), ("dp-x: {steps: 2}", "unknown policy 'dp-x'"),
                           ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3")):
         path.write_text(text)
