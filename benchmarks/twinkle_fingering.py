@@ -43,7 +43,7 @@ def plot(histories: dict[str, list[dict]], path: Path) -> None:
     ax.set_ylabel("key-press F1")
     ax.set_title("DroQ specialists on TwinkleTwinkleRousseau, by fingering reward")
     ax.set_ylim(0, 1)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 0.93))
+    ax.legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 0.1))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
