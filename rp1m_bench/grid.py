@@ -24,7 +24,13 @@ FLOORS = ("none", "random")
 SPLIT_KEYS = {"id": "in_distribution", "ood": "out_of_distribution"}
 
 
-BUDGET_KEYS = ("steps", "batch_size", "seeds", "overrides")
+_BUDGET_CHECKS = {
+    "steps": lambda v: isinstance(v, int) and v > 0,
+    "batch_size": lambda v: v is None or (isinstance(v, int) and v > 0),
+    "seeds": lambda v: isinstance(v, list) and v and all(isinstance(x, int) for x in v),
+    "overrides": lambda v: isinstance(v, dict),
+}
+BUDGET_KEYS = tuple(_BUDGET_CHECKS)
 
 
 def load_budgets(path: Path) -> dict[str, dict]:
@@ -47,13 +53,7 @@ def load_budgets(path: Path) -> dict[str, dict]:
         if unknown:
             raise Rp1mError(f"{path}: {policy}: unknown budget keys {unknown}; known: {list(BUDGET_KEYS)}")
         budget = budget or {}
-        checks = {
-            "steps": lambda v: isinstance(v, int) and v > 0,
-            "batch_size": lambda v: v is None or (isinstance(v, int) and v > 0),
-            "seeds": lambda v: isinstance(v, list) and v and all(isinstance(x, int) for x in v),
-            "overrides": lambda v: isinstance(v, dict),
-        }
-        for key, ok in checks.items():
+        for key, ok in _BUDGET_CHECKS.items():
             if key in budget and not ok(budget[key]):
                 raise Rp1mError(f"{path}: {policy}: bad {key} {budget[key]!r} (steps and batch_size: positive "
                                 "integers, seeds: a list of integers, overrides: a mapping)")

@@ -81,7 +81,7 @@ class ReplayBuffer:
         n, cursor = len(data["reward"]), int(data["cursor"][0])
         finals = {int(s): o for s, o in zip(data["final_slots"], data["final_obs"])}
         names = ("obs", "action", "reward", "discount", "last")
-        if n == self.capacity or (cursor == n and n < self.capacity):  # the saved layout fits as it is
+        if n == self.capacity:  # the saved layout as it is (an exact resume samples the same slots)
             for name in names:
                 getattr(self, name)[:n] = data[name]
             self.final_obs, self.size, self.cursor = finals, n, cursor % self.capacity
