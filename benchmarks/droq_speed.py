@@ -121,36 +121,49 @@ def main() -> None:
     c = DroQConfig.load()
     obs_dim, act_dim, b = 1144, 39, c.batch_size
     batch = (torch.rand(b, obs_dim), torch.rand(b, act_dim) * 2 - 1, torch.rand(b), torch.rand(b, obs_dim), torch.ones(b))
-    fp32, bf16 = (DroQConfig.load(overrides={"precision": p}) for p in ("fp32", "bf16"))
+    fp32, bf16, compiled = (DroQConfig.load(overrides={"precision": p, "compile": k})
+                            for p, k in (("fp32", False), ("bf16", False), ("bf16", True)))
+    t0 = time.perf_counter()
+    DroQ(obs_dim, act_dim, compiled).update(*batch)
+    compile_s = time.perf_counter() - t0
     naive = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)
     fused = time_updates(DroQ(obs_dim, act_dim, fp32), batch, args.updates)
     mixed = time_updates(DroQ(obs_dim, act_dim, bf16), batch, args.updates)
-    naive2 = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)  # interleaved repeat
+    fast = time_updates(DroQ(obs_dim, act_dim, compiled), batch, args.updates)
+    naive2 = time_updates(NaiveDroQ(obs_dim, act_dim, c), batch, args.updates)  # interleaved repeats
     fused2 = time_updates(DroQ(obs_dim, act_dim, fp32), batch, args.updates)
-    naive, fused = min(naive, naive2), min(fused, fused2)
+    mixed2 = time_updates(DroQ(obs_dim, act_dim, bf16), batch, args.updates)
+    fast2 = time_updates(DroQ(obs_dim, act_dim, compiled), batch, args.updates)
+    naive, fused, mixed, fast = min(naive, naive2), min(fused, fused2), min(mixed, mixed2), min(fast, fast2)
     print(f"torch {torch.__version__}, {args.threads} threads, batch {b}, obs {obs_dim}, action {act_dim}, "
           f"AMX: {precision.cpu_has_amx()}, precision auto -> {precision.resolve('auto')}")
     print(f"update, naive fp32 (one net per critic): {naive:7.1f} ms")
     print(f"update, fused ensemble fp32:             {fused:7.1f} ms   ({naive / fused:.2f}x)")
     print(f"update, fused ensemble bf16 autocast:    {mixed:7.1f} ms   ({naive / mixed:.2f}x)")
+    print(f"update, fused bf16 + torch.compile:      {fast:7.1f} ms   ({naive / fast:.2f}x; "
+          f"{mixed / fast:.2f}x eager bf16; compiling took {compile_s:.0f} s)")
     flops = update_flops(DroQ(obs_dim, act_dim, bf16), batch)
     env_ms = time_env_steps(DroQ(obs_dim, act_dim, bf16), 300)
     budget = (1e3 / 106 - env_ms) * c.update_interval
-    print(f"work per update: {flops / 1e9:.2f} GFLOP of matmuls; the bf16 update runs them at {flops / mixed / 1e6:.0f} GFLOP/s")
+    print(f"work per update: {flops / 1e9:.2f} GFLOP of matmuls; the compiled update runs them at {flops / fast / 1e6:.0f} GFLOP/s")
     print(f"env step + acting alone: {env_ms:.1f} ms (ceiling {1e3 / env_ms:.0f} steps/s with free updates); "
-          f"106 steps/s leaves {budget:.1f} ms per update = {flops / max(budget, 1e-3) / 1e6:.0f} GFLOP/s needed")
+          f"106 steps/s leaves {budget:.1f} ms per update")
 
     from rp1m_bench.experts.droq.train import train_specialist
 
-    with tempfile.TemporaryDirectory() as tmp:
-        overrides = {"warmup_steps": 200, "buffer_size": 10_000}
-        t0 = time.perf_counter()
-        result = train_specialist("music21:bach/bwv66.6#0", args.loop_steps, Path(tmp), DroQConfig.load(overrides=overrides),
-                                  eval_every=10**9, checkpoint_every=10**9, wandb_mode="disabled", progress=False)
-        wall = time.perf_counter() - t0
-    print(f"training loop ({precision.resolve(c.precision)}): {result.env_steps_per_second:.0f} env steps/s over {args.loop_steps} steps "
-          f"(one update per {c.update_interval} steps after a 200-step warm-up; {wall:.0f} s in all)")
-    print(f"ratio to the paper's 106 env steps/s: {result.env_steps_per_second / 106:.2f}")
+    rates = {}
+    for name, compile_ in (("compiled", True), ("eager", False)) * 2:  # interleaved, best of two each
+        with tempfile.TemporaryDirectory() as tmp:
+            overrides = {"warmup_steps": 200, "buffer_size": 10_000, "compile": compile_}
+            t0 = time.perf_counter()
+            result = train_specialist("music21:bach/bwv66.6#0", args.loop_steps, Path(tmp), DroQConfig.load(overrides=overrides),
+                                      eval_every=10**9, checkpoint_every=10**9, wandb_mode="disabled", progress=False)
+            wall = time.perf_counter() - t0
+        rates[name] = max(rates.get(name, 0.0), result.env_steps_per_second)
+        print(f"training loop ({precision.resolve(c.precision)}, {name}): {result.env_steps_per_second:.0f} env steps/s over "
+              f"{args.loop_steps} steps (one update per {c.update_interval} steps after a 200-step warm-up; {wall:.0f} s in all)")
+    print(f"compiled vs eager loop: {rates['compiled'] / rates['eager']:.2f}x")
+    print(f"ratio to the paper's 106 env steps/s: {rates['compiled'] / 106:.2f} (eager: {rates['eager'] / 106:.2f})")
 
 
 if __name__ == "__main__":

@@ -16,3 +16,4 @@ warmup_steps: 5000
 update_interval: 2          # one gradient update every 2 environment steps
 tau: 0.05                   # target network EMA
 precision: auto             # bf16 matmuls (float32 weights) where the CPU has AMX; fp32 otherwise
+compile: true               # torch.compile the update's losses (falls back to eager without a C++ compiler)

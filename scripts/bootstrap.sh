@@ -5,8 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # robopianist's pyaudio builds from source against PortAudio; its synthesizer needs FluidSynth;
-# the leaderboard page's test runs in a real headless browser (chromium); MuJoCo renders offscreen with EGL.
-SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3 chromium libegl1 libgl1-mesa-dri)
+# the leaderboard page's test runs in a real headless browser (chromium); MuJoCo renders offscreen with EGL;
+# torch.compile (the DroQ update) builds its kernels with g++.
+SYSTEM_PACKAGES=(portaudio19-dev libfluidsynth3 chromium libegl1 libgl1-mesa-dri g++)
 missing=()
 for pkg in "${SYSTEM_PACKAGES[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

@@ -29,7 +29,7 @@ def test_autocast_runs_matmuls_in_bf16_only_when_asked():
 
 def test_droq_update_in_bf16_tracks_fp32():
     """The same update in both precisions: float32 weights and losses, close results."""
-    tiny = {"hidden_dims": [64, 64], "batch_size": 32}
+    tiny = {"hidden_dims": [64, 64], "batch_size": 32, "compile": False}
     g = torch.Generator().manual_seed(0)
     batch = (torch.rand(32, 20, generator=g), torch.rand(32, 4, generator=g) * 2 - 1,
              torch.rand(32, generator=g), torch.rand(32, 20, generator=g), torch.ones(32))

@@ -13,7 +13,7 @@ from rp1m_bench.experts.droq.train import train_specialist
 from rp1m_bench.evaluation import evaluate_song
 
 SONG = "robopianist:TwinkleTwinkleRousseau#0"
-TINY = {"hidden_dims": [32, 32], "batch_size": 16, "warmup_steps": 60, "buffer_size": 1000}
+TINY = {"hidden_dims": [32, 32], "batch_size": 16, "warmup_steps": 60, "buffer_size": 1000, "compile": False}
 
 
 def test_config_is_locked():
@@ -33,6 +33,29 @@ def test_checkpoint_tensors_round_trip():
         torch.testing.assert_close(b.tensors()[key], value, msg=key)
     obs = np.random.default_rng(0).random(10)
     np.testing.assert_array_equal(a.act(obs, deterministic=True), b.act(obs, deterministic=True))
+
+
+@pytest.mark.parametrize("mode, tol", [("fp32", 1e-5), ("bf16", 2e-2)])
+def test_compiled_update_computes_the_eager_update(mode, tol):
+    """torch.compile changes how the update runs, not what it computes: with the same random
+    draws (masks and noise are drawn eagerly either way) the losses and weights agree, to float32
+    rounding (and to bfloat16's, whose kernels round differently when fused)."""
+    config = {**TINY, "precision": mode}
+    agents = {c: DroQ(10, 3, DroQConfig.load(overrides={**config, "compile": c}), seed=0) for c in (False, True)}
+    g = torch.Generator().manual_seed(0)
+    batches = [(torch.rand(16, 10, generator=g), torch.rand(16, 3, generator=g) * 2 - 1, torch.rand(16, generator=g),
+                torch.rand(16, 10, generator=g), torch.ones(16)) for _ in range(3)]
+    logs = {}
+    for compiled, agent in agents.items():
+        torch.manual_seed(1)
+        logs[compiled] = [agent.update(*batch) for batch in batches]
+    assert not agents[True]._eager  # it did compile (else it warned and ran eagerly)
+    for eager_log, compiled_log in zip(logs[False], logs[True]):
+        assert compiled_log == pytest.approx(eager_log, rel=tol, abs=tol)
+    for key, value in agents[False].tensors().items():
+        torch.testing.assert_close(agents[True].tensors()[key], value, atol=tol, rtol=tol, msg=key)
+    dropped = agents[False].critic.dropout_masks(16)
+    assert [m.shape for m in dropped] == [(2, 16, 32)] * 2 and 0 < sum(int((m == 0).sum()) for m in dropped) < 100
 
 
 def test_checkpoints_in_the_older_critic_layouts_still_resume():

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import copy
+import os
+import shutil
+import warnings
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -36,6 +39,7 @@ class DroQConfig:
     update_interval: int = 2
     tau: float = 0.05
     precision: str = "auto"  # "bf16" matmuls (autocast) where the CPU has AMX, else "fp32"
+    compile: bool = True  # torch.compile the losses (Inductor; eager where it cannot compile)
 
     @classmethod
     def load(cls, path: Path | None = None, overrides: dict | None = None) -> "DroQConfig":
@@ -77,6 +81,9 @@ class DroQ:
         self._critic_params = list(self.critic.parameters())
         self._target_params = list(self.target_critic.parameters())
         self.precision = precision.resolve(c.precision)
+        self._eager = False
+        self._critic_loss = self._compiled(self._critic_loss_fn)
+        self._actor_loss = self._compiled(self._actor_loss_fn)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
@@ -85,34 +92,33 @@ class DroQ:
         return action[0].numpy()
 
     def update(self, obs, act, rew, next_obs, discount) -> dict[str, float]:
-        """One gradient step of critic, actor and temperature on a batch of tensors."""
+        """One gradient step of critic, actor and temperature on a batch of tensors.
+
+        The random draws (dropout masks, the actor's noise) are made here, eagerly, and passed to
+        the loss functions, which are compiled (`config.compile`) or not: both compute the same.
+        """
         c = self.config
         alpha = self.log_alpha.exp().detach()
-        mixed = lambda: precision.autocast(self.precision)  # noqa: E731  (networks return float32)
-        if self.precision == "bf16":  # cast once: the matmuls of all four forward passes use it
-            obs, next_obs = obs.to(torch.bfloat16), next_obs.to(torch.bfloat16)
-        with torch.no_grad(), mixed():
-            next_act, next_logp = self.actor(next_obs)
-            next_q = self.target_critic(next_obs, next_act).min(dim=0).values
-        target = rew + c.discount * discount * (next_q - alpha * next_logp)
-        with mixed():
-            q = self.critic(obs, act)
-        critic_loss = F.mse_loss(q, target.expand_as(q), reduction="none").mean(dim=1).sum()
+        batch, act_dim = act.shape
+        dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        target_masks, masks, actor_masks = (
+            net.dropout_masks(batch, dtype) if net.training and net.dropout > 0 else None
+            for net in (self.target_critic, self.critic, self.critic)
+        )
+        noise = torch.randn(2, batch, act_dim)
+        critic_loss = self._critic_loss(obs, act, rew, next_obs, discount, alpha, noise[0], target_masks, masks)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
 
         self.critic.requires_grad_(False)
-        with mixed():
-            new_act, logp = self.actor(obs)
-            q_pi = self.critic(obs, new_act).mean(dim=0)
+        actor_loss, logp = self._actor_loss(obs, alpha, noise[1], actor_masks)
         self.critic.requires_grad_(True)
-        actor_loss = (alpha * logp - q_pi).mean()
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_opt.step()
 
-        alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        alpha_loss = -(self.log_alpha * (logp + self.target_entropy)).mean()
         self.alpha_opt.zero_grad(set_to_none=True)
         alpha_loss.backward()
         self.alpha_opt.step()
@@ -123,8 +129,56 @@ class DroQ:
             "critic_loss": float(critic_loss.detach()),
             "actor_loss": float(actor_loss.detach()),
             "temperature": float(alpha),
-            "entropy": float(-logp.detach().mean()),
+            "entropy": float(-logp.mean()),
         }
+
+    def _critic_loss_fn(self, obs, act, rew, next_obs, discount, alpha, noise, target_masks, masks):
+        """The critics' TD loss (summed over members) against the target critic's soft value."""
+        with precision.autocast(self.precision):  # networks return float32
+            if self.precision == "bf16":  # cast once: the matmuls of both forward passes use it
+                obs, next_obs = obs.to(torch.bfloat16), next_obs.to(torch.bfloat16)
+            with torch.no_grad():
+                next_act, next_logp = self.actor(next_obs, noise=noise)
+                next_q = self.target_critic(next_obs, next_act, target_masks).min(dim=0).values
+                target = rew + self.config.discount * discount * (next_q - alpha * next_logp)
+            q = self.critic(obs, act, masks)
+        return F.mse_loss(q, target.expand_as(q), reduction="none").mean(dim=1).sum()
+
+    def _actor_loss_fn(self, obs, alpha, noise, masks):
+        """The actor's loss against the (just updated) critics' mean, and its log-probabilities."""
+        with precision.autocast(self.precision):
+            if self.precision == "bf16":
+                obs = obs.to(torch.bfloat16)
+            new_act, logp = self.actor(obs, noise=noise)
+            q_pi = self.critic(obs, new_act, masks).mean(dim=0)
+        return (alpha * logp - q_pi).mean(), logp.detach()
+
+    def _compiled(self, fn):
+        """Returns `fn` under torch.compile when configured and possible, else `fn` itself.
+
+        Compiling fuses the update's ~2,000 small ops (casts, dropout, LayerNorm, GELU) into a few
+        kernels: ~25% less time per update on CPU (`benchmarks/droq_speed.py`). Inductor needs a C++
+        compiler; without one, or if compiling fails, the update runs eagerly (with a warning).
+        """
+        if not self.config.compile:
+            return fn
+        if shutil.which(os.environ.get("CXX", "g++")) is None and shutil.which("c++") is None:
+            warnings.warn("no C++ compiler found: DroQ updates run eagerly (slower); install g++ to compile them")
+            return fn
+        compiled = torch.compile(fn, dynamic=False)
+
+        def call(*args):
+            if self._eager:
+                return fn(*args)
+            try:
+                return compiled(*args)
+            except Exception as err:  # noqa: BLE001  (any compiler failure: run eagerly instead)
+                warnings.warn(f"torch.compile failed ({type(err).__name__}: {str(err).splitlines()[0][:200]}); "
+                              "DroQ updates run eagerly (slower)")
+                self._eager = True
+                return fn(*args)
+
+        return call
 
     # -- state for safetensors checkpoints ----------------------------------------------------
 

@@ -90,17 +90,31 @@ class QEnsemble(nn.Module):
         self.norm_weight = nn.ParameterList(nn.Parameter(torch.ones(n, 1, h)) for h in hidden)
         self.norm_bias = nn.ParameterList(nn.Parameter(torch.zeros(n, 1, h)) for h in hidden)
         self.head = EnsembleLinear(n, dims[-1], 1)
-        self.n, self.dropout, self.layer_norm = n, dropout, layer_norm
+        self.n, self.hidden, self.dropout, self.layer_norm = n, list(hidden), dropout, layer_norm
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        """Returns (n, B) Q-values."""
+    def dropout_masks(self, batch: int, dtype: torch.dtype = torch.float32) -> list[torch.Tensor]:
+        """Returns one forward pass's dropout masks, (n, batch, h) per hidden layer: 0 where an
+        element is dropped, else 1 (or 1/(1−p) without a LayerNorm to undo the scale).
+
+        Drawn outside the networks so that a compiled update multiplies them in its fused kernels,
+        and with `sparse_dropout`'s ~p·n random numbers (compiled dropout draws all n, slowly on CPU).
+        """
+        keep = 1.0 if self.layer_norm else 1.0 / (1.0 - self.dropout)
+        sizes = [self.n * batch * h for h in self.hidden]
+        flat = sparse_dropout(torch.full((sum(sizes),), keep, dtype=dtype), self.dropout, rescale=False)
+        return [m.view(self.n, batch, h) for m, h in zip(flat.split(sizes), self.hidden)]
+
+    def forward(self, obs: torch.Tensor, act: torch.Tensor, masks: list[torch.Tensor] | None = None) -> torch.Tensor:
+        """Returns (n, B) Q-values; `masks` from `dropout_masks` (drawn here when training without)."""
+        if masks is None and self.training and self.dropout > 0:
+            masks = self.dropout_masks(obs.shape[0])
         x = obs
         for i, (layer, w, b) in enumerate(zip(self.layers, self.norm_weight, self.norm_bias)):
             x = layer(x)  # bfloat16 under autocast, and so stays until the head
             if i == 0:
                 x = torch.baddbmm(x, act.unsqueeze(0).expand(self.n, -1, -1).to(x.dtype), self.action_in.to(x.dtype))
-            if self.dropout > 0:
-                x = sparse_dropout(x, self.dropout, self.training, rescale=not self.layer_norm)
+            if masks is not None:
+                x = x * masks[i].to(x.dtype)
             if self.layer_norm:
                 x = F.layer_norm(x, x.shape[-1:]) * w.to(x.dtype) + b.to(x.dtype)
             x = F.gelu(x)
@@ -120,15 +134,18 @@ class Actor(nn.Module):
         self.mean = nn.Linear(fan_in, act_dim)
         self.log_std = nn.Linear(fan_in, act_dim)
 
-    def forward(self, obs: torch.Tensor, deterministic: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
-        """Returns (action in [-1, 1], its log-probability)."""
+    def forward(
+        self, obs: torch.Tensor, deterministic: bool = False, noise: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Returns (action in [-1, 1], its log-probability); `noise`: the standard normal draw
+        (drawn here without), so that a compiled update samples exactly as the eager one."""
         h = self.body(obs)
         mean = self.mean(h).float()  # the distribution in float32, also under autocast
         if deterministic:
             return torch.tanh(mean), torch.zeros(mean.shape[:-1])
         log_std = self.log_std(h).float().clamp(LOG_STD_MIN, LOG_STD_MAX)
         std = log_std.exp()
-        pre = mean + std * torch.randn_like(mean)
+        pre = mean + std * (torch.randn_like(mean) if noise is None else noise)
         action = torch.tanh(pre)
         log_prob = (-0.5 * ((pre - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
         # change of variables for tanh, in the numerically stable form
