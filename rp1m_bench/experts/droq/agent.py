@@ -165,12 +165,16 @@ class DroQ:
         if shutil.which(os.environ.get("CXX", "g++")) is None and shutil.which("c++") is None:
             warnings.warn("no C++ compiler found: DroQ updates run eagerly (slower); install g++ to compile them")
             return fn
-        compiled = torch.compile(fn, dynamic=False)
+        compiled = None
 
         def call(*args):
+            nonlocal compiled
             if self._eager:
                 return fn(*args)
             try:
+                if compiled is None:  # Inductor bakes the thread count into its kernels, and its
+                    # cache does not key on it: name it, or a 1-thread process loads 2-thread kernels
+                    compiled = torch.compile(fn, dynamic=False, options={"cpp.threads": torch.get_num_threads()})
                 return compiled(*args)
             except Exception as err:  # noqa: BLE001  (any compiler failure: run eagerly instead)
                 warnings.warn(f"torch.compile failed ({type(err).__name__}: {str(err).splitlines()[0][:200]}); "
