@@ -129,6 +129,7 @@ def train_specialist(
     ts = env.reset(seed=int(rng.integers(2**31)))
     bar = _bar(progress, song, steps, step)
     start, start_step = time.perf_counter(), step
+    compiling = config.compile
     while step < steps:
         obs = ts.observation
         if step < config.warmup_steps:
@@ -142,6 +143,11 @@ def train_specialist(
             state["episode"] += 1
             ts = env.reset(seed=int(rng.integers(2**31)))
         if step >= config.warmup_steps and step % config.update_interval == 0:
+            if compiling and progress:
+                from tqdm import tqdm
+
+                tqdm.write("compiling the DroQ update (torch.compile: ~30 s, once per process)")
+            compiling = False
             metrics = agent.update(*buffer.sample(config.batch_size))
             if run is not None and step % 1000 == 0:
                 run.log(metrics, step=step)
