@@ -106,6 +106,8 @@ class DroQ:
             for net in (self.target_critic, self.critic, self.critic)
         )
         noise = torch.randn(2, batch, act_dim)
+        if self.precision == "bf16":  # cast once: the matmuls of all four forward passes use it
+            obs, next_obs = obs.to(torch.bfloat16), next_obs.to(torch.bfloat16)
         critic_loss = self._critic_loss(obs, act, rew, next_obs, discount, alpha, noise[0], target_masks, masks)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -135,8 +137,6 @@ class DroQ:
     def _critic_loss_fn(self, obs, act, rew, next_obs, discount, alpha, noise, target_masks, masks):
         """The critics' TD loss (summed over members) against the target critic's soft value."""
         with precision.autocast(self.precision):  # networks return float32
-            if self.precision == "bf16":  # cast once: the matmuls of both forward passes use it
-                obs, next_obs = obs.to(torch.bfloat16), next_obs.to(torch.bfloat16)
             with torch.no_grad():
                 next_act, next_logp = self.actor(next_obs, noise=noise)
                 next_q = self.target_critic(next_obs, next_act, target_masks).min(dim=0).values
@@ -147,8 +147,6 @@ class DroQ:
     def _actor_loss_fn(self, obs, alpha, noise, masks):
         """The actor's loss against the (just updated) critics' mean, and its log-probabilities."""
         with precision.autocast(self.precision):
-            if self.precision == "bf16":
-                obs = obs.to(torch.bfloat16)
             new_act, logp = self.actor(obs, noise=noise)
             q_pi = self.critic(obs, new_act, masks).mean(dim=0)
         return (alpha * logp - q_pi).mean(), logp.detach()

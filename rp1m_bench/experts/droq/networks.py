@@ -99,9 +99,8 @@ class QEnsemble(nn.Module):
         Drawn outside the networks so that a compiled update multiplies them in its fused kernels,
         and with `sparse_dropout`'s ~p·n random numbers (compiled dropout draws all n, slowly on CPU).
         """
-        keep = 1.0 if self.layer_norm else 1.0 / (1.0 - self.dropout)
         sizes = [self.n * batch * h for h in self.hidden]
-        flat = sparse_dropout(torch.full((sum(sizes),), keep, dtype=dtype), self.dropout, rescale=False)
+        flat = sparse_dropout(torch.ones(sum(sizes), dtype=dtype), self.dropout, rescale=not self.layer_norm)
         return [m.view(self.n, batch, h) for m, h in zip(flat.split(sizes), self.hidden)]
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor, masks: list[torch.Tensor] | None = None) -> torch.Tensor:
