@@ -1,17 +1,32 @@
-"""F1 and CPU cost of each expert on a fixed song sample, as a table.
+"""F1 and CPU cost of each expert on a fixed song sample, side by side, as a table.
 
-Usage: .venv/bin/python benchmarks/experts.py [--split id|train|ood] [--subset N] [--actors expert none random]
-       [--workers 2] [--json out.json] [--plot out.png]
+Usage: .venv/bin/python benchmarks/experts.py [--split id|train|ood] [--subset N]
+       [--actors [LABEL=]SPEC ...] [--workers 2] [--disable-fingers F,F] [--json out.json] [--plot out.png]
 The default sample is the 12 in-distribution songs. CPU-seconds are the actor's and the
-simulation's, per 550-step chunk (shorter songs are scaled up to 550 steps).
+simulation's, per 550-step chunk (shorter songs are scaled up to 550 steps), one process per
+core. Every actor after the first is also compared with the first, song by song (mean paired
+F1 difference and its standard error). The planned expert's precompute cache starts empty in a
+temporary folder, so a spec with `cache=off` (or the first pass of one with the cache on) is
+the cold cost, and a later pass of the same spec the cost with the song's plan and IK targets
+cached. The earlier expert is `expert:ik=trf,search=every,cache=off`:
+
+    benchmarks/experts.py --split train --actors before=expert:ik=trf,search=every,cache=off \
+        cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
+import tempfile
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import provenance  # noqa: E402
 
 from rp1m_bench.evaluation import evaluate
 from rp1m_bench.music.splits import split_songs
@@ -32,6 +47,17 @@ def summarise(results) -> dict:
         "cpu_s_per_chunk_median": float(np.median(cpu)),
         "cpu_s_per_chunk_max": float(cpu.max()),
     }
+
+
+def paired(results, reference) -> dict:
+    """Returns the mean per-song F1 difference from the reference actor and its standard error."""
+    ref = {r.song: r.metrics["f1"] for r in reference if r.error is None}
+    diff = np.array([r.metrics["f1"] - ref[r.song] for r in results if r.error is None and r.song in ref])
+    ge = lambda rs: np.mean([r.metrics["f1"] >= 0.75 for r in rs if r.error is None and r.song in ref])  # noqa: E731
+    return {"songs": len(diff), "mean_f1_diff": float(diff.mean()),
+            "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
+            "share_ge_0.75_diff": float(ge(results) - ge(reference)),
+            "songs_better": int(np.sum(diff > 0)), "songs_worse": int(np.sum(diff < 0))}
 
 
 def plot_distribution(per_song: dict[str, list[dict]], path: str, title: str) -> None:
@@ -59,7 +85,8 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--split", default="id")
     parser.add_argument("--subset", type=int, default=None)
-    parser.add_argument("--actors", nargs="+", default=["expert", "none", "random"])
+    parser.add_argument("--actors", nargs="+", default=["expert", "none", "random"],
+                        help="actor specs, each optionally LABEL=SPEC")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--disable-fingers", default="")
     parser.add_argument("--json", default=None)
@@ -67,24 +94,34 @@ def main() -> None:
     args = parser.parse_args()
     from rp1m_bench.env import EnvConfig, parse_fingers
 
+    os.environ["RP1M_EXPERT_CACHE"] = tempfile.mkdtemp(prefix="rp1m-expert-cache-")  # start cold
     config = EnvConfig(disabled_fingers=parse_fingers(args.disable_fingers))
     songs = split_songs(args.split, args.subset)
-    rows, per_song = {}, {}
-    for actor in args.actors:
-        results = evaluate(actor, songs, seed=0, config=config, workers=args.workers)
-        rows[actor] = summarise(results)
-        per_song[actor] = [r.to_json() for r in results]
+    actors = dict(a.split("=", 1) if "=" in a.split(":")[0] else (a, a) for a in args.actors)
+    rows, per_song, results = {}, {}, {}
+    for label, spec in actors.items():
+        results[label] = evaluate(spec, songs, seed=0, config=config, workers=args.workers)
+        rows[label] = {"actor": spec, **summarise(results[label])}
+        per_song[label] = [r.to_json() for r in results[label]]
+    first = next(iter(actors))
+    comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
     cols = ["mean_f1", "median_f1", "share_f1_ge_0.75", "share_f1_ge_0.5", "mean_onset_f1",
             "cpu_s_per_chunk_median", "cpu_s_per_chunk_max"]
     print(f"{len(songs)} songs of split {args.split!r}" + (f" (first {args.subset})" if args.subset else ""))
     print(f"{'actor':10s} " + " ".join(f"{c:>14s}" for c in cols))
-    for actor, row in rows.items():
-        print(f"{actor:10s} " + " ".join(f"{row[c]:14.3f}" for c in cols))
+    for label, row in rows.items():
+        print(f"{label:10s} " + " ".join(f"{row[c]:14.3f}" for c in cols))
+    for label, c in comparisons.items():
+        print(f"{label} - {first}: F1 {c['mean_f1_diff']:+.4f} ± {c['mean_f1_diff_se'] or 0:.4f} (s.e., paired), "
+              f"better on {c['songs_better']}, worse on {c['songs_worse']} of {c['songs']}")
     if args.plot:
         plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")
     if args.json:
+        settings = {"split": args.split, "subset": args.subset, "actors": actors, "seed": 0,
+                    "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count()}
         with open(args.json, "w") as f:
-            json.dump({"summary": rows, "songs": per_song, "split": args.split, "subset": args.subset}, f, indent=2)
+            json.dump({"summary": rows, "paired_with_" + first: comparisons, "settings": settings,
+                       **provenance(), "songs": per_song, "split": args.split, "subset": args.subset}, f, indent=2)
 
 
 if __name__ == "__main__":

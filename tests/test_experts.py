@@ -1,5 +1,6 @@
 """The training-free expert: it plays, it is reproducible, it respects the embodiment."""
 
+import mujoco
 import numpy as np
 
 from rp1m_bench.env import EnvConfig, PianoEnv
@@ -150,3 +151,217 @@ def test_plan_gives_fewer_notes_to_a_costly_finger(monkeypatch):
     free = thumb_notes()
     monkeypatch.setattr(plan_module, "FINGER_COST", np.array([1e-3, 0.0, 0.0, 0.0, 0.0]))
     assert thumb_notes() < free
+
+
+class _Pushed:
+    """The expert, with `length` steps of uniformly random actions executed from step `start`
+    (the expert is still asked each step, and told what was executed instead, as DAgger does)."""
+
+    name = "pushed"
+
+    def __init__(self, start: int, length: int) -> None:
+        self.expert, self.start, self.length = make_actor("expert"), start, length
+
+    def reset(self, env, seed):
+        self.env, self.rng = env, np.random.default_rng(seed)
+        self.expert.reset(env, seed)
+        spec = env.action_spec()
+        self.low, self.high = spec.minimum, spec.maximum
+
+    def act(self, observation):
+        label = self.expert.act(observation)
+        if self.start <= self.env.step_index < self.start + self.length:
+            action = self.rng.uniform(self.low, self.high)
+            self.expert.executed(action)
+            return action
+        return label
+
+
+def test_expert_recovers_after_its_hands_are_pushed_off_the_song():
+    """20 steps (1 s) of random actions a third into Twinkle throw the hands centimetres off
+    their path; the expert plays the rest from there. Measured (seeds 0-2): F1 over the rest
+    0.89-0.90 (0.966 unperturbed), 0.96 from 10 steps after the push."""
+    from rp1m_bench.evaluation.metrics import key_press_f1
+
+    env = PianoEnv(TWINKLE)
+    n = env.song.n_steps
+    start, length = n // 3, 20
+    clean = rollout(env, make_actor("expert"), seed=0, keep_observations=True)
+    pushed = rollout(env, _Pushed(start, length), seed=0, keep_observations=True)
+    tips = slice(*_fingertip_columns())
+    moved = np.abs(pushed.observations[start + length, tips] - clean.observations[start + length, tips]).max()
+    assert moved > 0.02, "the push must move the fingertips off the expert's own path"
+    rest, later = slice(start + length, n), slice(start + length + 10, n)
+    notes = env.song.notes
+    assert key_press_f1(pushed.pressed[rest], notes[rest])["f1"] > 0.85
+    assert key_press_f1(pushed.pressed[later], notes[later])["f1"] > 0.93
+
+
+def _fingertip_columns() -> tuple[int, int]:
+    from rp1m_bench.env.piano_env import observation_layout
+
+    layout = observation_layout(10)
+    cols = [s for name, s in layout.items() if "fingertip" in name]
+    return min(s.start for s in cols), max(s.stop for s in cols)
+
+
+def test_rollouts_of_a_song_reuse_its_plan_and_targets(monkeypatch, tmp_path):
+    """The precompute runs once per song and settings: later resets read it from memory, a new
+    process from disk; other settings or another song compute their own; cache=off never stores."""
+    from rp1m_bench.experts import cache, planned
+    from rp1m_bench.experts.planned import PlannedExpert
+
+    monkeypatch.setenv("RP1M_CACHE", str(tmp_path))
+    monkeypatch.delenv("RP1M_EXPERT_CACHE", raising=False)
+    cache.clear_memory()
+    solves = []
+    real = PlannedExpert._solve_targets
+
+    def counted(self, song):
+        solves.append(song.id)
+        return real(self, song)
+
+    monkeypatch.setattr(PlannedExpert, "_solve_targets", counted)
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    first = PlannedExpert()
+    first.reset(env, seed=0)
+    PlannedExpert().reset(env, seed=1)  # another rollout, same song: from memory
+    assert len(solves) == 1
+    cache.clear_memory()  # as in a new worker process: from disk
+    again = PlannedExpert()
+    again.reset(env, seed=2)
+    assert len(solves) == 1 and len(list((tmp_path / "expert").glob("*.npz"))) == 1
+    np.testing.assert_array_equal(again._targets, first._targets)
+    np.testing.assert_array_equal(again.plan.finger_of_key, first.plan.finger_of_key)
+    np.testing.assert_array_equal(again.skipped_keys, first.skipped_keys)
+    monkeypatch.setattr(planned, "HOLD_PRIOR", 0.02)  # a setting changed at run time
+    PlannedExpert().reset(env, seed=0)
+    assert len(solves) == 2
+    PlannedExpert(cache="off").reset(env, seed=0)
+    PlannedExpert(cache="off").reset(env, seed=0)
+    assert len(solves) == 4
+    four = PianoEnv(TWINKLE, EnvConfig(disabled_fingers=(4, 9)))
+    four.reset()
+    PlannedExpert().reset(four, seed=0)
+    assert len(solves) == 5
+
+
+def test_a_corrupt_cache_entry_is_recomputed(monkeypatch, tmp_path):
+    from rp1m_bench.experts import cache
+    from rp1m_bench.experts.planned import PlannedExpert
+
+    monkeypatch.setenv("RP1M_CACHE", str(tmp_path))
+    monkeypatch.delenv("RP1M_EXPERT_CACHE", raising=False)
+    cache.clear_memory()
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    PlannedExpert().reset(env, seed=0)
+    (entry,) = (tmp_path / "expert").glob("*.npz")
+    entry.write_bytes(entry.read_bytes()[:100])  # a truncated file, as a killed write would leave
+    cache.clear_memory()
+    expert = PlannedExpert()
+    expert.reset(env, seed=0)
+    assert expert._targets.shape == (env.song.n_steps, 38)
+
+
+def test_batched_servo_model_matches_scipy_expm():
+    """The tracker discretises all 38 servos at once; scipy's expm on each is the reference."""
+    from scipy.linalg import expm
+
+    from rp1m_bench.env.scene import CONTROL_TIMESTEP
+    from rp1m_bench.experts.tracker import _discrete
+
+    rng = np.random.default_rng(0)
+    stiffness, damping = 10 ** rng.uniform(0, 5, 38), 10 ** rng.uniform(-1, 3, 38)
+    a, b = _discrete(stiffness, damping)
+    for i in range(38):
+        cont = np.array([[0, 1, 0], [-stiffness[i], -damping[i], stiffness[i]], [0, 0, 0]]) * CONTROL_TIMESTEP
+        ref = expm(cont)
+        np.testing.assert_allclose(a[i], ref[:2, :2], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(b[i], ref[:2, 2], rtol=1e-9, atol=1e-9)
+
+
+def test_batched_tracker_matches_a_per_servo_solve():
+    """The tracker's batched horizon solve against the per-servo closed form written out here."""
+    from scipy.linalg import expm
+
+    from rp1m_bench.env.scene import CONTROL_TIMESTEP
+    from rp1m_bench.experts.tracker import ServoTracker
+
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    expert = make_actor("expert")
+    expert.reset(env, seed=0)
+    for _ in range(30):
+        env.step(expert.act(None))
+    tracker = ServoTracker(env.scene, horizon=3)
+    targets = expert._targets[30:33]
+    u = tracker.control(env.data, targets)
+    m, d, acts = env.model, env.data, env.scene.hand_actuators
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    x, v = d.actuator_length[acts], d.actuator_velocity[acts]
+    expected = np.empty(38)
+    for i, act in enumerate(acts):
+        if m.actuator_trntype[act] == mujoco.mjtTrn.mjTRN_JOINT:
+            dofs = [m.jnt_dofadr[m.actuator_trnid[act, 0]]]
+        else:
+            t = m.actuator_trnid[act, 0]
+            dofs = [m.jnt_dofadr[m.wrap_objid[m.tendon_adr[t] + k]] for k in range(m.tendon_num[t])]
+        mass = 1.0 / np.sum(1.0 / np.diag(full)[dofs])
+        kp, c = m.actuator_gainprm[act, 0] / mass, m.dof_damping[dofs].mean() / mass
+        step = expm(np.array([[0, 1, 0], [-kp, -c, kp], [0, 0, 0]]) * CONTROL_TIMESTEP)
+        a, b = step[:2, :2], step[:2, 2]
+        g, free, state = np.zeros((3, 3)), np.zeros(3), np.array([x[i], v[i]])
+        for k in range(3):
+            state = a @ state
+            free[k] = state[0]
+            for j in range(k + 1):
+                g[k, j] = (np.linalg.matrix_power(a, k - j) @ b)[0]
+        lhs = g.T @ g + tracker.effort * np.eye(3)
+        rhs = g.T @ (targets[:, i] - free) + tracker.effort * targets[:, i]
+        expected[i] = np.linalg.solve(lhs, rhs)[0]
+    np.testing.assert_allclose(u, np.clip(expected, tracker.low, tracker.high), atol=1e-9)
+
+
+def test_gated_search_simulates_a_fraction_of_the_full_search():
+    """search=every simulates ~12 one-step candidates per step (the earlier expert); the gated
+    search only where a hand's outcome is wrong or unclean, at most 1 + budget."""
+    env = PianoEnv(TWINKLE)
+    counts = {}
+    for search in ("every", "gated"):
+        expert = make_actor(f"expert:search={search}")
+        rollout(env, expert, seed=0, max_steps=80)
+        counts[search] = expert.refiner.simulated / 80
+    assert counts["every"] > 10
+    assert 1.0 <= counts["gated"] < 0.4 * counts["every"]
+    assert counts["gated"] <= 1 + 4
+
+
+def test_expert_options_are_checked():
+    import pytest
+
+    from rp1m_bench.errors import ActorError
+
+    for bad in ("expert:speed=2", "expert:search=sometimes", "expert:cache=forever", "expert:budget=x"):
+        with pytest.raises((ActorError, ValueError)):
+            make_actor(bad)
+
+
+def test_fingertip_jacobian_matches_finite_differences():
+    """The IK's Jacobian in actuator space (site Jacobians summed over each actuator's joints)
+    against central differences of the forward kinematics, at a bent posture."""
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    kin = HandKinematics(env.scene, 0)
+    kin.set_base(env.data.qpos)
+    u = 0.5 * (kin.low + kin.high) + 0.1 * (kin.high - kin.low)
+    kin.fingertips(u)
+    jac = kin.jacobian()
+    numeric = np.empty_like(jac)
+    for i in range(19):
+        step = np.zeros(19)
+        step[i] = 1e-6
+        numeric[:, i] = (kin.fingertips(u + step) - kin.fingertips(u - step)).ravel() / 2e-6
+    np.testing.assert_allclose(jac, numeric, atol=1e-6)

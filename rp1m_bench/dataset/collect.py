@@ -85,16 +85,16 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
     Runs in a worker. The shard appears only when complete (written under a temporary name).
     """
     from rp1m_bench.dataset.writer import create_writer
-    from rp1m_bench.env import EnvConfig, PianoEnv
     from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.evaluation.evaluator import rollout, song_seed
+    from rp1m_bench.evaluation.evaluator import rollout, song_seed, worker_env
     from rp1m_bench.music import load_song
 
     final = Path(shard)
     if (final / _SHARD_MARK).exists():
         return json.loads((final / _SHARD_MARK).read_text())
     song = load_song(song_id, midi_dir=Path(midi_dir) if midi_dir else None)
-    env = PianoEnv(song, EnvConfig())
+    env = worker_env()
+    env.set_song(song)
     actor = make_actor(expert)
     tmp = final.parent / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
     writer = create_writer(tmp)

@@ -57,11 +57,14 @@ def _expert(arg: str) -> Actor:
     from rp1m_bench.experts import PlannedExpert
 
     options = dict(item.split("=", 1) for item in arg.split(",") if item)
-    unknown = set(options) - {"noise", "horizon"}
+    known = ("noise", "horizon", "search", "budget", "cache")
+    unknown = set(options) - set(known)
     if unknown:
-        raise ActorError(f"expert options are noise=, horizon=; got {sorted(unknown)}")
+        raise ActorError(f"expert options are {', '.join(k + '=' for k in known)}; got {sorted(unknown)}")
     return PlannedExpert(
-        horizon=int(options.get("horizon", 3)), noise=float(options.get("noise", 0.0))
+        horizon=int(options.get("horizon", 3)), noise=float(options.get("noise", 0.0)),
+        search=options.get("search", "gated"),
+        budget=int(options.get("budget", 4)), cache=options.get("cache", "disk"),
     )
 
 

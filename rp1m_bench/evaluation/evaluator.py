@@ -147,6 +147,14 @@ class SongResult:
 _WORKER_ENVS: dict = {}
 
 
+def worker_env(config: EnvConfig | None = None) -> PianoEnv:
+    """Returns this process's environment for `config`, built once (building costs ~1.7 s)."""
+    config = config or EnvConfig()
+    if config not in _WORKER_ENVS:
+        _WORKER_ENVS[config] = PianoEnv(config=config)
+    return _WORKER_ENVS[config]
+
+
 def evaluate_song(
     actor_spec: str | Actor,
     song_id: str,
@@ -157,10 +165,7 @@ def evaluate_song(
     """Returns one song's result; any failure is recorded in it rather than raised."""
     episode_seed = song_seed(seed, song_id)
     try:
-        config = config or EnvConfig()
-        env = _WORKER_ENVS.get(config)
-        if env is None:
-            env = _WORKER_ENVS[config] = PianoEnv(config=config)
+        env = worker_env(config)
         env.set_song(load_song(song_id, midi_dir=midi_dir))
         actor = make_actor(actor_spec) if isinstance(actor_spec, str) else actor_spec
         start = time.process_time()

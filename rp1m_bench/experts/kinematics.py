@@ -46,6 +46,8 @@ class HandKinematics:
         self._share = np.array(self._share)
         self._act = np.array(self._act)
         self._jac = np.zeros((3, m.nv))
+        self._sum = np.zeros((len(self._dof), N_HAND_ACTUATORS))  # joint columns -> actuator columns
+        self._sum[np.arange(len(self._dof)), self._act] = self._share
         self.base_qpos = self.data.qpos.copy()
 
     def set_base(self, qpos: np.ndarray) -> None:
@@ -64,12 +66,11 @@ class HandKinematics:
         """Returns (15, 19) d fingertips / d actuator targets at the last `fingertips` call."""
         m, d = self.model, self.data
         mujoco.mj_comPos(m, d)
-        out = np.zeros((15, N_HAND_ACTUATORS))
+        rows = np.empty((15, len(self._dof)))
         for f, site in enumerate(self.sites):
             mujoco.mj_jacSite(m, d, self._jac, None, site)
-            cols = self._jac[:, self._dof] * self._share
-            np.add.at(out[3 * f : 3 * f + 3].T, self._act, cols.T)
-        return out
+            rows[3 * f : 3 * f + 3] = self._jac[:, self._dof]
+        return rows @ self._sum
 
     def solve(
         self,
@@ -87,6 +88,8 @@ class HandKinematics:
         those actuators softly toward the values. Bounded trust-region least squares (scipy's
         "trf") from u0, at most `iterations` evaluations: unlike damped least squares clipped to
         the joint limits, it does not stall when a joint reaches its limit (a stretched hand).
+        (A projected Levenberg–Marquardt in numpy was tried: 2.7x cheaper, lower residuals, but
+        its postures played 0.012-0.025 F1 worse on 17 pool songs.)
         """
         w = np.asarray(weights, dtype=float).ravel()
         pulled = sorted((prior or {}).keys())

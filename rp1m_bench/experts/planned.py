@@ -13,11 +13,16 @@ The sustain pedal follows the score.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
+from rp1m_bench.experts import cache, kinematics
+from rp1m_bench.experts import plan as plan_module
 from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS, TX, HandKinematics
+from rp1m_bench.experts.cache import MODES
 from rp1m_bench.experts.plan import Geometry, make_plan
-from rp1m_bench.experts.refine import OneStepRefiner
+from rp1m_bench.experts.refine import SEARCHES, OneStepRefiner
 from rp1m_bench.experts.tracker import ServoTracker
 
 # Geometry of the robopianist piano (metres, world frame; x runs along the keys toward the
@@ -46,9 +51,16 @@ class PlannedExpert:
     name = "expert"
 
     def __init__(
-        self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True
+        self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
+        search: str = "gated", budget: int = 4, cache: str = "disk",
     ) -> None:
+        if cache not in MODES:
+            raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
+        if search not in SEARCHES:
+            raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
+        self.cache = cache
         self.refine = refine
+        self.search, self.budget = search, budget
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
@@ -70,20 +82,31 @@ class PlannedExpert:
         self._tx_sign = self._lateral_sign()
         self._points = points
         song = env.song
-        self.plan = make_plan(
-            song.notes, Geometry(points[:, 1], offsets), tuple(self._rest_hand_y),
-            disabled_fingers=env.config.disabled_fingers,
-        )
-        self._targets = self._solve_targets(song)
+        disabled = tuple(env.config.disabled_fingers)
+        settings = {"ik_iterations": self.ik_iterations,
+                    **cache.constants(sys.modules[__name__], plan_module, kinematics)}
+        k = cache.key(song.notes, data.qpos, points, disabled, settings)
+        entry = cache.load(k, self.cache)
+        if entry is None:
+            self.plan = make_plan(song.notes, Geometry(points[:, 1], offsets), tuple(self._rest_hand_y),
+                                  disabled_fingers=disabled)
+            self._targets = self._solve_targets(song)
+            entry = cache.Precompute(self.plan, self._targets, self.skipped_keys)
+            cache.store(k, entry, self.cache)
+        self.plan, self._targets, self.skipped_keys = entry.plan, entry.targets, entry.skipped_keys
         if id(scene) not in self._trackers:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, data)
+        self.refiner = OneStepRefiner(scene, data, self.search, self.budget)
+        self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         env = self.env
         t = env.step_index
+        if t != self._last_step + 1:  # steps were played without asking the expert
+            self.tracker.forget_prediction()
+        self._last_step = t
         end = len(self._targets) - 1
         window = self._targets[[min(t + k, end) for k in range(self.horizon)]]
         if RESTRIKE_DY is not None and t <= end:
@@ -100,6 +123,13 @@ class PlannedExpert:
             u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)
         self.tracker.applied(u)
         return np.append(u, float(env.song.sustain[min(t, end)]))
+
+    def executed(self, action: np.ndarray) -> None:
+        """Records that `action` (39,), not the one `act` just returned, was executed this step
+        (a policy's action, or a perturbation): the servo observer then predicts the next state
+        from what the servos were really sent. The plan and IK targets need nothing: they do not
+        depend on the state, and each step reads the simulator afresh."""
+        self.tracker.applied(np.asarray(action, dtype=float)[: 2 * N_HAND_ACTUATORS])
 
     # -- internals ---------------------------------------------------------------------------
 

@@ -21,20 +21,43 @@ FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
+# The gated search's order (indices into `_candidates`): how often each correction won the full
+# search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 + where it only firmed the
+# press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101, wrist +0.12 88 + 19,
+# wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
+SEARCHES = ("gated", "every")
+GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
+GATED_AIMED = int(__import__("os").environ.get("RP1M_AIMED", "2"))  # aimed corrections first, each built on the last
+PATIENCE = int(__import__("os").environ.get("RP1M_PATIENCE", "2"))
+FINE_SHAPING = float(__import__("os").environ.get("RP1M_FINE", "0.95"))  # an outcome this clean is not searched further
 
 
 class OneStepRefiner:
-    """Picks, per hand, the best of a few control corrections by simulating one step."""
+    """Picks, per hand, the best of a few control corrections by simulating one step.
 
-    def __init__(self, scene: Scene, data: mujoco.MjData) -> None:
+    search="gated" (the default) simulates the tracked controls first and searches only when a
+    hand's outcome is wrong (a due key not down, or a key down that is not due), trying the
+    corrections that most often fix a mistake first and stopping once both hands play right or
+    `budget` corrections were tried. search="every" tries every correction at every step (the
+    expert's earlier search, ~12.4 simulated steps per control step).
+    """
+
+    def __init__(self, scene: Scene, data: mujoco.MjData, search: str = "gated", budget: int = 4) -> None:
+        if search not in SEARCHES:
+            raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
         self.model = scene.model
         self.scratch = mujoco.MjData(scene.model)
         self.low, self.high = scene.action_low[:-1], scene.action_high[:-1]
         self._key_max = scene.key_range[:, 1]
+        self.search, self.budget = search, budget
+        self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
-        """Returns 38-dim control corrections; each changes both hands the same way."""
+        """Returns 38-dim control corrections; each changes both hands the same way.
+
+        Order: none, the wrist pitches, the lateral shifts, deeper presses, lifted idle fingers.
+        """
         deltas = [np.zeros(2 * N_HAND_ACTUATORS)]
 
         def both(fn) -> np.ndarray:
@@ -67,6 +90,7 @@ class OneStepRefiner:
 
     def _simulate(self, data: mujoco.MjData, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns (key activations, key depths in [0, 1], fingertips) one step after controls u."""
+        self.simulated += 1
         m, s = self.model, self.scratch
         mujoco.mj_copyData(s, m, data)
         s.ctrl[self.scene.hand_actuators] = u
@@ -111,32 +135,96 @@ class OneStepRefiner:
         finger_of_key (88,) is the plan's finger for each due key; split_y divides the keys
         between the hands for scoring; key_xy (88, 2) are the keys' press points.
         """
-        right_keys = key_xy[:, 1] >= split_y
+        regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
-        best = [(-np.inf, None), (-np.inf, None)]
         candidates = self._candidates(pressing)
-        targeted_round = 0
-        i = 0
-        while i < len(candidates):
-            delta = candidates[i]
-            active, depth, tips = self._simulate(data, np.clip(u + delta, self.low, self.high))
-            if i == 0 or (TARGETED_ROUNDS > 1 and i == len(candidates) - 1 and targeted_round < TARGETED_ROUNDS):
-                # after seeing an outcome, add a correction aimed at its mistakes
-                targeted = delta + self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
-                targeted_round += 1
-                if not np.array_equal(targeted, delta):
-                    candidates.append(targeted)
-            i += 1
-            for hand, region in ((0, right_keys), (1, ~right_keys)):
-                g, a, dep = goal_keys[region], active[region], depth[region]
-                tp, fp, fn = np.sum(g & a), np.sum(~g & a), np.sum(g & ~a)
-                f1 = 1.0 if tp + fp + fn == 0 else 2 * tp / (2 * tp + fp + fn)
-                shaping = (dep[g].mean() if g.any() else 1.0) - (dep[~g].max() if (~g).any() else 0.0)
-                score = f1 + 0.2 * shaping
+        planned = goal_keys & (finger_of_key >= 0)
+        best = [[-np.inf, None, False], [-np.inf, None, False]]  # (score, delta, settled) per hand
+
+        def trial(delta) -> tuple:
+            """Simulates u + delta; returns the outcome and whether it improved an unsettled hand."""
+            outcome = self._simulate(data, np.clip(u + delta, self.low, self.high))
+            improved = False
+            for hand, region in enumerate(regions):
+                active, depth = outcome[0][region], outcome[1][region]
+                score, _ = _score(goal_keys[region], active, depth)
                 if score > best[hand][0] + 1e-9:
-                    best[hand] = (score, delta)
+                    improved |= not best[hand][2]
+                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth)]
+            return outcome, improved
+
+        def targeted(delta, outcome):
+            active, _, tips = outcome
+            return delta + self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
+
+        if self.search == "every":
+            self._search_every(candidates, trial, targeted)
+        else:
+            self._search_gated(candidates, trial, targeted, best)
         out = u.copy()
         for hand in (0, 1):
             sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
             out[sl] = np.clip(u[sl] + best[hand][1][sl], self.low[sl], self.high[sl])
         return out
+
+    @staticmethod
+    def _search_every(candidates, trial, targeted) -> None:
+        """Tries every correction, and a targeted one after the first and after each last one."""
+        targeted_round = 0
+        i = 0
+        while i < len(candidates):
+            delta = candidates[i]
+            outcome, _ = trial(delta)
+            if i == 0 or (TARGETED_ROUNDS > 1 and i == len(candidates) - 1 and targeted_round < TARGETED_ROUNDS):
+                # after seeing an outcome, add a correction aimed at its mistakes
+                aimed = targeted(delta, outcome)
+                targeted_round += 1
+                if not np.array_equal(aimed, delta):
+                    candidates.append(aimed)
+            i += 1
+
+    def _search_gated(self, candidates, trial, targeted, best) -> None:
+        """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
+        corrections: first up to GATED_AIMED aimed at the last outcome's mistakes, each built on
+        the one before, then the others in the order of how often each won the full search on
+        pool songs; it stops after `budget` corrections, or after PATIENCE in a row that improve
+        no unsettled hand (the mistake is one no correction fixes)."""
+        delta = candidates[0]
+        outcome, _ = trial(delta)
+        tried = misses = 0
+
+        def done() -> bool:
+            return tried >= self.budget or misses >= PATIENCE or all(b[2] for b in best)
+
+        while tried < GATED_AIMED and not done():
+            aimed = targeted(delta, outcome)
+            if np.array_equal(aimed, delta):  # nothing wrong to aim at (an unclean press)
+                break
+            delta = aimed
+            outcome, improved = trial(aimed)
+            tried, misses = tried + 1, 0 if improved else misses + 1
+        for i in GATED_ORDER:
+            if done():
+                return
+            _, improved = trial(candidates[i])
+            tried, misses = tried + 1, 0 if improved else misses + 1
+
+
+def _settled(goal, planned, active, depth) -> bool:
+    """Returns True when one hand's outcome needs no search: every planned due key down, no key
+    down that is not due, and the press firm and clean (mean depth of the planned keys minus the
+    deepest key not due at least FINE_SHAPING). A due key with no finger in the plan cannot be
+    fixed by a correction and does not count."""
+    if np.any(planned & ~active) or np.any(active & ~goal):
+        return False
+    firm = depth[planned].mean() if planned.any() else 1.0
+    return firm - (depth[~goal].max() if (~goal).any() else 0.0) >= FINE_SHAPING
+
+
+def _score(goal: np.ndarray, active: np.ndarray, depth: np.ndarray) -> tuple[float, float]:
+    """Returns (score, F1) of one hand's keys: F1 plus 0.2 × (mean depth of the due keys − the
+    deepest key not due), so that among equal F1 the firmer, cleaner press wins."""
+    tp, fp, fn = np.sum(goal & active), np.sum(~goal & active), np.sum(goal & ~active)
+    f1 = 1.0 if tp + fp + fn == 0 else 2 * tp / (2 * tp + fp + fn)
+    shaping = (depth[goal].mean() if goal.any() else 1.0) - (depth[~goal].max() if (~goal).any() else 0.0)
+    return f1 + 0.2 * shaping, f1
