@@ -64,7 +64,7 @@ def _expert(arg: str) -> Actor:
     return PlannedExpert(
         horizon=int(options.get("horizon", 3)), noise=float(options.get("noise", 0.0)),
         search=options.get("search", "gated"),
-        budget=int(options.get("budget", 4)), cache=options.get("cache", "disk"),
+        budget=int(options.get("budget", 8)), cache=options.get("cache", "disk"),
     )
 
 

@@ -52,7 +52,7 @@ class PlannedExpert:
 
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        search: str = "gated", budget: int = 4, cache: str = "disk",
+        search: str = "gated", budget: int = 8, cache: str = "disk",
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")

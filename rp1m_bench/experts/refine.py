@@ -27,22 +27,23 @@ LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 # wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
 SEARCHES = ("gated", "every")
 GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
-GATED_AIMED = int(__import__("os").environ.get("RP1M_AIMED", "2"))  # aimed corrections first, each built on the last
-PATIENCE = int(__import__("os").environ.get("RP1M_PATIENCE", "2"))
-FINE_SHAPING = float(__import__("os").environ.get("RP1M_FINE", "0.95"))  # an outcome this clean is not searched further
+GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first
+PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
+FINE_SHAPING = 0.95  # a press this firm and clean is not searched further (see `_settled`)
 
 
 class OneStepRefiner:
     """Picks, per hand, the best of a few control corrections by simulating one step.
 
-    search="gated" (the default) simulates the tracked controls first and searches only when a
-    hand's outcome is wrong (a due key not down, or a key down that is not due), trying the
-    corrections that most often fix a mistake first and stopping once both hands play right or
-    `budget` corrections were tried. search="every" tries every correction at every step (the
-    expert's earlier search, ~12.4 simulated steps per control step).
+    search="gated" (the default) simulates the tracked controls first and searches only while a
+    hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
+    half-pressed neighbour), trying the corrections that most often won first; it stops when
+    both hands are settled, after `budget` corrections, or after PATIENCE in a row that helped
+    neither (~4.5 simulated steps per control step on a Bach chorale). search="every" tries every
+    correction at every step (the expert's earlier search, ~12.4 per control step).
     """
 
-    def __init__(self, scene: Scene, data: mujoco.MjData, search: str = "gated", budget: int = 4) -> None:
+    def __init__(self, scene: Scene, data: mujoco.MjData, search: str = "gated", budget: int = 8) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
