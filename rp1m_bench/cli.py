@@ -373,7 +373,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="score an actor with the shared evaluator")
     p.add_argument("--actor", required=True,
-                   help="none, random, expert[:noise=0.01], specialist:DIR, policy:DIR, lerobot:DIR")
+                   help="none, random, expert[:noise=0.01,search=gated|every,budget=8,cache=disk|memory|off], "
+                        "specialist:DIR, policy:DIR, lerobot:DIR")
     song_args(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")

@@ -21,11 +21,11 @@ FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
+SEARCHES = ("gated", "every")
 # The gated search's order (indices into `_candidates`): how often each correction won the full
 # search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 + where it only firmed the
 # press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101, wrist +0.12 88 + 19,
 # wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
-SEARCHES = ("gated", "every")
 GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
 GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
