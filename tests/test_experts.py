@@ -153,41 +153,18 @@ def test_plan_gives_fewer_notes_to_a_costly_finger(monkeypatch):
     assert thumb_notes() < free
 
 
-class _Pushed:
-    """The expert, with `length` steps of uniformly random actions executed from step `start`
-    (the expert is still asked each step, and told what was executed instead, as DAgger does)."""
-
-    name = "pushed"
-
-    def __init__(self, start: int, length: int) -> None:
-        self.expert, self.start, self.length = make_actor("expert"), start, length
-
-    def reset(self, env, seed):
-        self.env, self.rng = env, np.random.default_rng(seed)
-        self.expert.reset(env, seed)
-        spec = env.action_spec()
-        self.low, self.high = spec.minimum, spec.maximum
-
-    def act(self, observation):
-        label = self.expert.act(observation)
-        if self.start <= self.env.step_index < self.start + self.length:
-            action = self.rng.uniform(self.low, self.high)
-            self.expert.executed(action)
-            return action
-        return label
-
-
 def test_expert_recovers_after_its_hands_are_pushed_off_the_song():
     """20 steps (1 s) of random actions a third into Twinkle throw the hands centimetres off
     their path; the expert plays the rest from there. Measured (seeds 0-2 of the push): F1 over
     the rest 0.87-0.92 (0.946 unperturbed), 0.92-0.94 from 10 steps (0.5 s) after the push."""
+    from rp1m_bench.evaluation.actors import PushedActor
     from rp1m_bench.evaluation.metrics import key_press_f1
 
     env = PianoEnv(TWINKLE)
     n = env.song.n_steps
     start, length = n // 3, 20
     clean = rollout(env, make_actor("expert"), seed=0, keep_observations=True)
-    pushed = rollout(env, _Pushed(start, length), seed=0, keep_observations=True)
+    pushed = rollout(env, PushedActor(make_actor("expert"), start, length), seed=0, keep_observations=True)
     tips = slice(*_fingertip_columns())
     moved = np.abs(pushed.observations[start + length, tips] - clean.observations[start + length, tips]).max()
     assert moved > 0.02, "the push must move the fingertips off the expert's own path"

@@ -52,6 +52,32 @@ class RandomActor:
         return self._rng.uniform(self._low, self._high)
 
 
+class PushedActor:
+    """Another actor, with `length` steps of uniformly random actions executed from step `start`:
+    a push off the song, to see how the actor plays on from where it lands. The actor is still
+    asked every step and, if it has `executed(action)`, told what was executed instead."""
+
+    name = "pushed"
+
+    def __init__(self, actor: Actor, start: int, length: int) -> None:
+        self.actor, self.start, self.length = actor, start, length
+
+    def reset(self, env, seed: int) -> None:
+        self._env, self._rng = env, np.random.default_rng(seed)
+        self.actor.reset(env, seed)
+        spec = env.action_spec()
+        self._low, self._high = spec.minimum, spec.maximum
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        own = self.actor.act(observation)
+        if not self.start <= self._env.step_index < self.start + self.length:
+            return own
+        action = self._rng.uniform(self._low, self._high)
+        if hasattr(self.actor, "executed"):
+            self.actor.executed(action)
+        return action
+
+
 def _expert(arg: str) -> Actor:
     """`expert` or `expert:noise=0.02`: the training-free planned expert."""
     from rp1m_bench.experts import PlannedExpert
