@@ -81,6 +81,29 @@ def plot_distribution(per_song: dict[str, list[dict]], path: str, title: str) ->
     plt.close(fig)
 
 
+def plot_cost(per_song: dict[str, list[dict]], path: str, title: str) -> None:
+    """Writes per-chunk F1 against CPU-seconds per 550-step chunk, one colour per actor."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for actor, rows in per_song.items():
+        rows = [r for r in rows if "error" not in r]
+        cpu = [r["cpu_seconds"] * 550 / r["steps"] for r in rows]
+        f1 = [r["f1"] for r in rows]
+        ax.scatter(cpu, f1, s=9, alpha=0.6,
+                   label=f"{actor}: median {np.median(cpu):.1f} CPU-s, mean F1 {np.mean(f1):.3f}")
+    ax.axvline(5.0, color="k", ls=":", lw=1)
+    ax.text(5.1, ax.get_ylim()[0] + 0.02, "5 CPU-s target", fontsize=8)
+    ax.set(xlabel="CPU-seconds per 550-step chunk (one process per core)", ylabel="key-press F1", title=title)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--split", default="id")
@@ -91,7 +114,17 @@ def main() -> None:
     parser.add_argument("--disable-fingers", default="")
     parser.add_argument("--json", default=None)
     parser.add_argument("--plot", default=None, help="write a per-chunk F1 histogram PNG here")
+    parser.add_argument("--plot-cost", default=None, help="write per-chunk F1 against CPU-seconds here")
+    parser.add_argument("--replot", default=None, help="only draw the plots from this earlier --json result")
     args = parser.parse_args()
+    if args.replot:
+        data = json.loads(Path(args.replot).read_text())
+        title = f"{len(next(iter(data['songs'].values())))} chunks of split {data['split']!r}"
+        if args.plot:
+            plot_distribution(data["songs"], args.plot, title)
+        if args.plot_cost:
+            plot_cost(data["songs"], args.plot_cost, title)
+        return
     from rp1m_bench.env import EnvConfig, parse_fingers
 
     os.environ["RP1M_EXPERT_CACHE"] = tempfile.mkdtemp(prefix="rp1m-expert-cache-")  # start cold
@@ -116,6 +149,8 @@ def main() -> None:
               f"better on {c['songs_better']}, worse on {c['songs_worse']} of {c['songs']}")
     if args.plot:
         plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")
+    if args.plot_cost:
+        plot_cost(per_song, args.plot_cost, f"{len(songs)} chunks of split {args.split!r}")
     if args.json:
         settings = {"split": args.split, "subset": args.subset, "actors": actors, "seed": 0,
                     "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count()}
