@@ -5,6 +5,9 @@ Usage: .venv/bin/python benchmarks/collect_speed.py [--songs 150] [--rollouts 1]
 Collects into a fresh folder (removed afterwards unless --root is given) with the expert's
 precompute cache empty, so that the time is what a user regenerating the dataset waits. The
 JSON keeps the settings, the code commit, the machine, and per song the shard's CPU-seconds.
+`--partial SHARDS_DIR --started ISO_TIME` reports a run that was stopped before the end: the
+songs finished by then (the shards' own marks and modification times), their rate, and the
+time the whole request would take at that rate (the merge not included).
 """
 
 from __future__ import annotations
@@ -32,7 +35,12 @@ def main() -> None:
     parser.add_argument("--expert", default=None, help="expert spec (default: collect's own)")
     parser.add_argument("--root", default=None, help="keep the dataset here (default: a temporary folder)")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--partial", default=None, help="a stopped run's <root>.shards folder")
+    parser.add_argument("--started", default=None, help="when that run started (ISO time, UTC)")
     args = parser.parse_args()
+    if args.partial:
+        report_partial(args)
+        return
     from rp1m_bench.dataset.collect import DEFAULT_EXPERT, collect, resolve_songs
 
     expert = args.expert or DEFAULT_EXPERT
@@ -64,6 +72,37 @@ def main() -> None:
         Path(args.json).write_text(json.dumps(out, indent=1))
     if scratch is not None:
         shutil.rmtree(scratch, ignore_errors=True)
+
+
+def report_partial(args) -> None:
+    """Writes what a stopped collection had finished, and the rate it went at."""
+    import datetime
+
+    from rp1m_bench.dataset.collect import DEFAULT_EXPERT, resolve_songs
+
+    started = datetime.datetime.fromisoformat(args.started).timestamp()
+    marks = sorted(Path(args.partial).glob("*/rp1m_shard.json"), key=lambda p: p.stat().st_mtime)
+    done = [json.loads(p.read_text()) for p in marks]
+    last = marks[-1].stat().st_mtime if marks else started
+    minutes = (last - started) / 60
+    total = len(resolve_songs([args.songs]))
+    f1 = np.array([e["f1"] for m in done for e in m["episodes"]])
+    out = {
+        "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers,
+                     "expert": args.expert or DEFAULT_EXPERT},
+        **provenance(), "stopped_early": True,
+        "songs_finished": len(done), "minutes_to_last_finished": round(minutes, 2),
+        "songs_per_minute": round(len(done) / minutes, 3) if minutes > 0 else None,
+        "projected_minutes_for_all_songs_without_merge": round(total * minutes / len(done), 1) if done else None,
+        "episodes": len(f1), "episode_f1_mean": float(f1.mean()) if len(f1) else None,
+        "shard_cpu_seconds_median": float(np.median([m["cpu_seconds"] for m in done])) if done else None,
+        "shard_cpu_seconds": {m["song"]: m["cpu_seconds"] for m in done},
+    }
+    print(f"{len(done)} of {total} songs x {args.rollouts} in {minutes:.1f} min: "
+          f"{out['songs_per_minute']} songs/min, all {total} in ~{out['projected_minutes_for_all_songs_without_merge']} "
+          "min before the merge")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
 
 
 if __name__ == "__main__":
