@@ -138,7 +138,6 @@ class OneStepRefiner:
         """
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
-        candidates = self._candidates(pressing)
         planned = goal_keys & (finger_of_key >= 0)
         best = [[-np.inf, None, False], [-np.inf, None, False]]  # (score, delta, settled) per hand
 
@@ -159,9 +158,9 @@ class OneStepRefiner:
             return delta + self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
 
         if self.search == "every":
-            self._search_every(candidates, trial, targeted)
+            self._search_every(self._candidates(pressing), trial, targeted)
         else:
-            self._search_gated(candidates, trial, targeted, best)
+            self._search_gated(lambda: self._candidates(pressing), trial, targeted, best)
         out = u.copy()
         for hand in (0, 1):
             sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
@@ -184,13 +183,14 @@ class OneStepRefiner:
                     candidates.append(aimed)
             i += 1
 
-    def _search_gated(self, candidates, trial, targeted, best) -> None:
+    def _search_gated(self, make_candidates, trial, targeted, best) -> None:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
         corrections: first up to GATED_AIMED aimed at the last outcome's mistakes, each built on
         the one before, then the others in the order of how often each won the full search on
         pool songs; it stops after `budget` corrections, or after PATIENCE in a row that improve
-        no unsettled hand (the mistake is one no correction fixes)."""
-        delta = candidates[0]
+        no unsettled hand (the mistake is one no correction fixes). The corrections are built
+        only when the tracked controls' outcome leaves a hand unsettled."""
+        delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
         outcome, _ = trial(delta)
         tried = misses = 0
 
@@ -204,6 +204,9 @@ class OneStepRefiner:
             delta = aimed
             outcome, improved = trial(aimed)
             tried, misses = tried + 1, 0 if improved else misses + 1
+        if done():
+            return
+        candidates = make_candidates()
         for i in GATED_ORDER:
             if done():
                 return
