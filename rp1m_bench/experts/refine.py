@@ -39,8 +39,8 @@ class OneStepRefiner:
     hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
     half-pressed neighbour), trying the corrections that most often won first; it stops when
     both hands are settled, after `budget` corrections, or after PATIENCE in a row that helped
-    neither (~4.5 simulated steps per control step on a Bach chorale). search="every" tries every
-    correction at every step (the expert's earlier search, ~12.4 per control step).
+    neither. search="every" tries every
+    correction at every step (the expert's earlier search).
     """
 
     def __init__(self, scene: Scene, data: mujoco.MjData, search: str = "gated", budget: int = 8) -> None:
