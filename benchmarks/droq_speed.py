@@ -20,7 +20,7 @@ from torch.nn import functional as F
 
 from rp1m_bench import precision
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
-from rp1m_bench.experts.droq.networks import Actor
+from rp1m_bench.experts.droq.networks import GaussianActor
 
 warnings.filterwarnings("ignore")
 
@@ -37,7 +37,7 @@ class NaiveDroQ:
             return nn.Sequential(*layers, nn.Linear(fan_in, 1))
 
         self.c = c
-        self.actor = Actor(obs_dim, act_dim, c.hidden_dims)
+        self.actor = GaussianActor(obs_dim, act_dim, c.hidden_dims)
         self.critics = nn.ModuleList(q() for _ in range(c.num_critics))
         self.targets = copy.deepcopy(self.critics)
         self.log_alpha = torch.zeros((), requires_grad=True)
@@ -93,12 +93,12 @@ def update_flops(agent, batch) -> float:
 
 def time_env_steps(agent, steps: int) -> float:
     """Returns ms per environment step with acting (batch 1) and no updates: the loop's floor."""
+    from rp1m_bench.actors.specialist import ActionScale
     from rp1m_bench.env import EnvConfig, PianoEnv
-    from rp1m_bench.experts.droq.train import _Scale
     from rp1m_bench.music import load_song
 
     env = PianoEnv(config=EnvConfig())
-    scaler = _Scale(env)
+    scaler = ActionScale(env)
     env.set_song(load_song("music21:bach/bwv66.6#0"))
     obs = env.reset(0).observation
     start = time.perf_counter()
@@ -149,7 +149,7 @@ def main() -> None:
     print(f"env step + acting alone: {env_ms:.1f} ms (ceiling {1e3 / env_ms:.0f} steps/s with free updates); "
           f"106 steps/s leaves {budget:.1f} ms per update")
 
-    from rp1m_bench.experts.droq.train import train_specialist
+    from rp1m_bench.train.specialist import train_specialist
 
     rates = {}
     for name, compile_ in (("compiled", True), ("eager", False)) * 2:  # interleaved, best of two each

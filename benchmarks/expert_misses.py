@@ -15,10 +15,10 @@ import argparse
 import numpy as np
 
 from rp1m_bench.env import EnvConfig, PianoEnv
-from rp1m_bench.evaluation.evaluator import rollout, song_seed
 from rp1m_bench.experts import PlannedExpert
 from rp1m_bench.music import load_song
 from rp1m_bench.music.splits import split_songs
+from rp1m_bench.play import episode_seed, rollout
 
 FINGERS = ("thumb", "index", "middle", "ring", "little")
 
@@ -70,7 +70,7 @@ def main() -> None:
     for song_id in split_songs(args.split)[: args.songs]:
         env.set_song(load_song(song_id))
         expert = PlannedExpert()
-        episode = rollout(env, expert, song_seed(0, song_id), max_steps=args.steps)
+        episode = rollout(env, expert, episode_seed(0, song_id), max_steps=args.steps)
         steps = len(episode.pressed)
         counts = causes(env.song.notes[:steps].astype(bool), episode.pressed,
                         expert.plan.finger_of_key[:steps], expert.skipped_keys[:steps])

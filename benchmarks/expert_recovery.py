@@ -15,15 +15,16 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import provenance  # noqa: E402
 
+from rp1m_bench.actors import (
+    PushedActor,  # noqa: E402
+    make_actor,  # noqa: E402
+)
 from rp1m_bench.env import PianoEnv  # noqa: E402
-from rp1m_bench.evaluation import make_actor, rollout  # noqa: E402
-from rp1m_bench.evaluation.actors import PushedActor  # noqa: E402
 from rp1m_bench.evaluation.metrics import key_press_f1  # noqa: E402
+from rp1m_bench.play import rollout  # noqa: E402
 
 
 def main() -> None:

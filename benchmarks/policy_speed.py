@@ -18,8 +18,8 @@ from pathlib import Path
 import torch
 
 from policies import REGISTRY, make_config, make_policy
-from rp1m_bench import precision
 from policies.normalizer import Normalizer
+from rp1m_bench import precision
 
 
 def build(name: str):

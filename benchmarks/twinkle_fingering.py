@@ -21,7 +21,7 @@ REFERENCE = {"ot": 0.976, "human": 0.994, "none": 0.29}  # RoboPianist PR #24, F
 
 def _train(args: tuple) -> list[dict]:
     reward, steps, out, eval_every, seed = args
-    from rp1m_bench.experts.droq.train import train_specialist
+    from rp1m_bench.train.specialist import train_specialist
 
     result = train_specialist(SONG, steps, Path(out) / reward, seed=seed, fingering_reward=reward,
                               eval_every=eval_every, checkpoint_every=eval_every, progress=False, threads=1)

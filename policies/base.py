@@ -3,10 +3,17 @@
 from __future__ import annotations
 
 import torch
+from diffusers.training_utils import EMAModel
 from torch import nn
 
 from policies.config import PolicyConfig
 from policies.normalizer import Normalizer
+
+
+def make_ema(parameters, power: float) -> EMAModel:
+    """Returns Diffusion Policy's EMA of `parameters`: diffusers' EMAModel with decay 0.9999 and the
+    warmup schedule 1 - (1 + step)^-power (the trainer and the lerobot plugin both use this one)."""
+    return EMAModel(parameters, decay=0.9999, min_decay=0.0, use_ema_warmup=True, inv_gamma=1.0, power=power)
 
 
 class Policy(nn.Module):
@@ -18,7 +25,6 @@ class Policy(nn.Module):
     """
 
     name = "base"
-    config_class = PolicyConfig
 
     def __init__(self, config: PolicyConfig, obs_dim: int, action_dim: int,
                  obs_normalizer: Normalizer, action_normalizer: Normalizer) -> None:

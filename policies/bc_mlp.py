@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import torch
 from torch import nn
@@ -11,14 +11,13 @@ from policies.base import Policy
 from policies.config import PolicyConfig
 
 
-@dataclass
+@dataclass(kw_only=True)
 class BCMLPConfig(PolicyConfig):
-    hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 512])
+    hidden_dims: list[int]
 
 
 class BCMLP(Policy):
     name = "bc-mlp"
-    config_class = BCMLPConfig
 
     def __init__(self, config: BCMLPConfig, obs_dim, action_dim, obs_normalizer, action_normalizer) -> None:
         super().__init__(config, obs_dim, action_dim, obs_normalizer, action_normalizer)

@@ -16,18 +16,18 @@ from policies.base import Policy
 from policies.config import PolicyConfig
 
 
-@dataclass
+@dataclass(kw_only=True)
 class BeTConfig(PolicyConfig):
-    n_bins: int = 64
-    n_layer: int = 8
-    n_head: int = 8
-    n_embd: int = 120
-    dropout: float = 0.1
-    focal_gamma: float = 2.0
-    offset_loss_scale: float = 1.0
-    kmeans_samples: int = 100_000  # k-means runs on a subsample: all N×K distances do not fit
-    kmeans_iters: int = 50
-    temperature: float = 1.0
+    n_bins: int
+    n_layer: int
+    n_head: int
+    n_embd: int
+    dropout: float
+    focal_gamma: float
+    offset_loss_scale: float
+    kmeans_samples: int  # k-means runs on a subsample: all N×K distances do not fit
+    kmeans_iters: int
+    temperature: float
 
 
 def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float) -> torch.Tensor:
@@ -38,7 +38,6 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, gamma: float) -> torc
 
 class BeT(Policy):
     name = "bet"
-    config_class = BeTConfig
 
     def __init__(self, config: BeTConfig, obs_dim, action_dim, obs_normalizer, action_normalizer) -> None:
         super().__init__(config, obs_dim, action_dim, obs_normalizer, action_normalizer)

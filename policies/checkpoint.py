@@ -23,6 +23,12 @@ class CheckpointError(ValueError):
     pass
 
 
+def checkpoint_folder(path: str | Path) -> Path:
+    """Returns the checkpoint inside a training run folder, or the folder itself if it is one."""
+    path = Path(path)
+    return path / "checkpoint" if (path / "checkpoint" / META_FILE).exists() else path
+
+
 def policy_meta(policy: Policy, **extra) -> dict:
     return {
         "format": "rp1m-policy/1", "policy": policy.name, "config": policy.config.to_json(),
@@ -31,9 +37,13 @@ def policy_meta(policy: Policy, **extra) -> dict:
     }
 
 
-def save_policy(folder: Path, policy: Policy, **extra) -> None:
-    """Writes the policy's weights and metadata (plus `extra` JSON fields) into `folder`."""
-    write_atomically(folder, {MODEL_FILE: state_tensors(policy), META_FILE: policy_meta(policy, **extra)})
+def save_policy(folder: Path, policy: Policy, weights: dict | None = None, files: dict | None = None,
+                **extra) -> None:
+    """Writes a checkpoint into `folder`, replacing it atomically: the weights that act (`weights`,
+    default the policy's own), the metadata (plus `extra` JSON fields) and any further `files`
+    (the trainer's state; see `write_atomically` for what a value may be)."""
+    write_atomically(folder, {MODEL_FILE: weights if weights is not None else state_tensors(policy),
+                              META_FILE: policy_meta(policy, **extra), **(files or {})})
 
 
 def read_meta(folder: Path) -> dict:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from pathlib import Path
 
 import torch
 from safetensors.torch import save_file
+
+from rp1m_bench.atomic import staging, swap_in
 
 
 def state_tensors(module: torch.nn.Module) -> dict[str, torch.Tensor]:
@@ -17,12 +17,11 @@ def state_tensors(module: torch.nn.Module) -> dict[str, torch.Tensor]:
 
 
 def write_atomically(folder: Path, files: dict[str, object]) -> None:
-    """Writes `files` into `folder`, replacing it in one rename: a kill at any moment leaves the
-    previous folder whole. Each value is a tensor dict (`*.safetensors`), a function that writes
-    the file given its path, or something JSON-able."""
+    """Writes `files` into `folder`, replacing it with `atomic.swap_in`: a kill at any moment leaves
+    a whole folder, the new or the previous one (`atomic.recover`). Each value is a tensor dict
+    (`*.safetensors`), a function that writes the file given its path, or something JSON-able."""
     folder = Path(folder)
-    tmp = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
+    tmp = staging(folder)
     tmp.mkdir(parents=True)
     for name, content in files.items():
         if callable(content):
@@ -31,12 +30,7 @@ def write_atomically(folder: Path, files: dict[str, object]) -> None:
             save_file(content, str(tmp / name))
         else:
             (tmp / name).write_text(json.dumps(content, indent=1))
-    old = folder.with_name(folder.name + ".old")
-    shutil.rmtree(old, ignore_errors=True)
-    if folder.exists():
-        os.replace(folder, old)
-    os.replace(tmp, folder)
-    shutil.rmtree(old, ignore_errors=True)
+    swap_in(tmp, folder)
 
 
 def optimizer_tensors(opt: torch.optim.Optimizer, prefix: str) -> tuple[dict[str, torch.Tensor], list[dict]]:

@@ -74,16 +74,18 @@ def run_eval(
     midi_dir: Path | None = None,
     config=None,
     progress: bool = True,
+    ray_address: str | None = None,
 ) -> dict:
     """Returns the JSON-ready report of `actor` (and the none/random floors) on the songs."""
-    from rp1m_bench.evaluation import FLOORS, evaluate, make_actor, mean_metrics
+    from rp1m_bench.actors import FLOORS, make_actor
+    from rp1m_bench.evaluation import evaluate, mean_metrics
     from rp1m_bench.music.splits import split_songs
 
     make_actor(actor)  # an unknown actor fails here, before any worker starts
     ids = song_ids or split_songs(split, subset)
 
     def one(spec: str) -> dict:
-        results = evaluate(spec, ids, seed, config, workers, midi_dir, progress)
+        results = evaluate(spec, ids, seed, config, workers, midi_dir, progress, ray_address)
         return {
             "mean": mean_metrics(results),
             "songs": [r.to_json() for r in results],
@@ -103,7 +105,7 @@ def _cmd_eval(args) -> int:
     config = EnvConfig(disabled_fingers=parse_fingers(args.disable_fingers or ""))
     report = run_eval(
         args.actor, args.split, args.subset, args.songs, args.seed, args.workers,
-        not args.no_floors, args.midi_dir, config, progress=not args.json,
+        not args.no_floors, args.midi_dir, config, progress=not args.json, ray_address=args.ray_address,
     )
     if args.out:
         Path(args.out).write_text(json.dumps(report, indent=2))
@@ -154,7 +156,7 @@ def _cmd_specialist(args) -> int:
     if not (args.song or args.songs):
         raise Rp1mError("specialist train needs --song ID (or --songs ID ...)")
     overrides = dict(_parse_override(o) for o in args.set or [])
-    from rp1m_bench.experts.droq.train import train_specialists
+    from rp1m_bench.train.specialist import train_specialists
 
     results = train_specialists(
         args.songs or [args.song], args.steps, args.out, args.reward, args.seed, overrides,
@@ -279,7 +281,7 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_benchmark(args) -> int:
-    from rp1m_bench.grid import GridSettings, load_budgets, run_grid
+    from rp1m_bench.benchmark import GridSettings, load_budgets, run_grid
 
     settings = GridSettings(
         policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
@@ -356,33 +358,36 @@ def _cmd_demo(args) -> int:
 # -- parser -----------------------------------------------------------------------------------
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rp1m-bench", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+def _song_args(p) -> None:
+    p.add_argument("--split", choices=("train", "id", "ood"), default=None)
+    p.add_argument("--subset", type=int, default=None, help="first N songs of the train pool")
+    p.add_argument("--songs", nargs="+", default=None, metavar="ID", help="song ids instead of a split")
+    p.add_argument("--midi-dir", type=Path, default=None, help="a folder of your MIDI/MusicXML files")
+    p.add_argument("--json", action="store_true", help="print JSON")
 
-    def song_args(p) -> None:
-        p.add_argument("--split", choices=("train", "id", "ood"), default=None)
-        p.add_argument("--subset", type=int, default=None, help="first N songs of the train pool")
-        p.add_argument("--songs", nargs="+", default=None, metavar="ID", help="song ids instead of a split")
-        p.add_argument("--midi-dir", type=Path, default=None, help="a folder of your MIDI/MusicXML files")
-        p.add_argument("--json", action="store_true", help="print JSON")
 
+def _add_songs(sub) -> None:
     p = sub.add_parser("songs", help="list a split's songs with duration, notes and key range")
-    song_args(p)
+    _song_args(p)
     p.set_defaults(func=_cmd_songs, default_split="train")
 
+
+def _add_eval(sub) -> None:
     p = sub.add_parser("eval", help="score an actor with the shared evaluator")
     p.add_argument("--actor", required=True,
                    help="none, random, expert[:noise=0.01,search=gated|every,budget=8,cache=disk|memory|off], "
                         "specialist:DIR, policy:DIR, lerobot:DIR")
-    song_args(p)
+    _song_args(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--no-floors", action="store_true", help="skip the none/random floor actors")
     p.add_argument("--disable-fingers", default=None, help="e.g. rh_little,lh_little")
     p.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
     p.set_defaults(func=_cmd_eval, default_split="id")
 
+
+def _add_specialist(sub) -> None:
     p = sub.add_parser("specialist", help="OT-DroQ specialists (the paper's per-song RL experts)")
     spec = p.add_subparsers(dest="specialist_command", required=True)
     p = spec.add_parser("train", help="train (or resume) a specialist on a song")
@@ -398,6 +403,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
     p.set_defaults(func=_cmd_specialist)
 
+
+def _add_collect(sub) -> None:
     p = sub.add_parser("collect", help="roll an expert out on songs into the RP1M LeRobotDataset")
     p.add_argument("--songs", nargs="+", default=["12"],
                    help="a nested subset size (12 25 50 100 150), 'all', or song ids (default 12)")
@@ -412,6 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_collect)
 
+
+def _add_dataset(sub) -> None:
     p = sub.add_parser("dataset", help="inspect, describe and publish the dataset")
     ds = p.add_subparsers(dest="dataset_command", required=True)
     for name, text in (("info", "counts and the collection request"), ("card", "write the dataset card"),
@@ -428,6 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
             q.add_argument("--private", action="store_true")
         q.set_defaults(func=_cmd_dataset)
 
+
+def _add_convert(sub) -> None:
     p = sub.add_parser("convert", help="convert the RP1M authors' zarr layout into the LeRobot features")
     p.add_argument("--zarr", type=Path, required=True)
     p.add_argument("--root", type=Path, default=None)
@@ -435,6 +446,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_convert)
 
+
+def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train an imitation policy on the first N songs of the dataset")
     p.add_argument("--policy", required=True, help="bc-mlp, bet, dp-u or dp-t")
     p.add_argument("--songs", type=int, default=12, help="nested subset size: 12 25 50 100 150")
@@ -456,6 +469,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_train)
 
+
+def _add_benchmark(sub) -> None:
     p = sub.add_parser("benchmark", help="the multi-task table: train and score policies × song counts")
     p.add_argument("--policies", nargs="+", default=["bc-mlp", "bet", "dp-u", "dp-t"])
     p.add_argument("--songs", nargs="+", type=int, default=[12, 25, 50, 100, 150])
@@ -475,6 +490,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-collect", action="store_true", help="fail instead of collecting songs the dataset lacks")
     p.set_defaults(func=_cmd_benchmark)
 
+
+def _add_leaderboard(sub) -> None:
     p = sub.add_parser("leaderboard", help="submit, verify and render leaderboard entries")
     lb = p.add_subparsers(dest="leaderboard_command", required=True)
     q = lb.add_parser("submit", help="score a checkpoint on both splits and write a submission JSON")
@@ -492,6 +509,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     p.set_defaults(func=_cmd_leaderboard)
 
+
+def _add_render(sub) -> None:
     p = sub.add_parser("render", help="video with sound, piano roll and fingering of an actor playing a song")
     p.add_argument("--song", required=True)
     p.add_argument("--actor", default="expert", help="any actor spec: expert, policy:DIR, specialist:DIR, lerobot:DIR, ...")
@@ -505,6 +524,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--midi-dir", type=Path, default=None)
     p.set_defaults(func=_cmd_render)
 
+
+def _add_demo(sub) -> None:
     p = sub.add_parser("demo", help="the whole pipeline on a small embedded default (collect → train → leaderboard)")
     p.add_argument("--out", type=Path, default=Path("runs/demo"))
     p.add_argument("--policy", default="bc-mlp")
@@ -512,6 +533,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rollouts", type=int, default=1)
     p.add_argument("--workers", type=int, default=None)
     p.set_defaults(func=_cmd_demo)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rp1m-bench", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_songs, _add_eval, _add_specialist, _add_collect, _add_dataset, _add_convert, _add_train, _add_benchmark, _add_leaderboard, _add_render, _add_demo):
+        add(sub)
     return parser
 
 

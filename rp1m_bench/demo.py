@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rp1m_bench.benchmark import GridSettings, run_grid
+from rp1m_bench.dataset import DEFAULT_EXPERT, collect
+from rp1m_bench.leaderboard import render
+from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.progress import console as _console
 from rp1m_bench.progress import report_errors as _report_errors
 
@@ -18,10 +22,6 @@ def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int =
     """
     import shutil
 
-    from rp1m_bench.dataset import DEFAULT_EXPERT, collect
-    from rp1m_bench.grid import GridSettings, run_grid
-    from rp1m_bench.leaderboard import render
-    from rp1m_bench.music.splits import split_songs, subsets
 
     console = _console()
     console.rule("[bold]rp1m-bench demo: collect → train → evaluate → leaderboard")

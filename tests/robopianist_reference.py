@@ -7,10 +7,10 @@ import numpy as np
 
 def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0):
     """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper."""
+    from mujoco_utils import composer_utils
     from robopianist import music
     from robopianist.suite.tasks import piano_with_shadow_hands
     from robopianist.wrappers.evaluation import MidiEvaluationWrapper
-    from mujoco_utils import composer_utils
 
     task = piano_with_shadow_hands.PianoWithShadowHands(
         midi=music.load(piece, stretch=1.25),

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import write_midi
+
 from rp1m_bench.cli import main
 
 

@@ -11,10 +11,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-
 from conftest import write_midi
+
 from rp1m_bench.dataset import (
-    DatasetMissing, collect, episodes_above, episodes_table, open_dataset, song_summary, to_observation,
+    DatasetMissing,
+    collect,
+    episodes_above,
+    episodes_table,
+    open_dataset,
+    song_summary,
+    to_observation,
 )
 from rp1m_bench.dataset.frames import FrameStore, Horizons
 from rp1m_bench.errors import Rp1mError

@@ -9,6 +9,7 @@ from lerobot.datasets.compute_stats import get_feature_stats
 
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.writer import create_writer, exact_feature_stats
+from rp1m_bench.env import split_observation, to_observation
 
 
 @pytest.mark.parametrize(
@@ -71,9 +72,9 @@ def test_fast_writes_equal_stock_writes(tmp_path):
 
 def test_observation_split_round_trips():
     obs = np.random.default_rng(0).normal(size=(5, 1144)).astype(np.float32)
-    state, env_state = F.split_observation(obs)
+    state, env_state = split_observation(obs)
     assert state.shape == (5, 76) and env_state.shape == (5, 1068)
-    np.testing.assert_array_equal(F.to_observation(state, env_state), obs)
+    np.testing.assert_array_equal(to_observation(state, env_state), obs)
     spec = F.feature_spec()
     for name in ("observation.state", "observation.environment_state", "action"):
         assert len(spec[name]["names"]) == spec[name]["shape"][0]

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-
 from robopianist_reference import rollout as stock_rollout
 from robopianist_reference import stock_env
+
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.evaluation import key_press_f1, sustain_f1
 

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from rp1m_bench.evaluation import evaluate, evaluate_song, make_actor, register_actor
+from rp1m_bench.actors import make_actor, register_actor
 from rp1m_bench.errors import ActorError
+from rp1m_bench.evaluation import evaluate, evaluate_song
 
 TWINKLE = "robopianist:TwinkleTwinkleRousseau#0"
 SCALE = "robopianist:CMajorScaleTwoHands#0"

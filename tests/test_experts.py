@@ -3,10 +3,12 @@
 import mujoco
 import numpy as np
 
+from rp1m_bench.actors import make_actor
 from rp1m_bench.env import EnvConfig, PianoEnv
-from rp1m_bench.evaluation import evaluate_song, make_actor, rollout
+from rp1m_bench.evaluation import evaluate_song
 from rp1m_bench.experts.kinematics import HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
+from rp1m_bench.play import rollout
 
 TWINKLE = "robopianist:TwinkleTwinkleRousseau#0"
 
@@ -111,7 +113,7 @@ def test_a_finger_holding_its_key_keeps_its_posture(monkeypatch):
     """The IK has many postures for one fingertip point; a held finger must not switch between
     them mid-note (it lifts off the key on the way)."""
     from rp1m_bench.experts import planned
-    from rp1m_bench.experts.planned import FINGER_ACTUATORS, PlannedExpert
+    from rp1m_bench.experts.planned import PlannedExpert
 
     env = PianoEnv(TWINKLE)
     env.reset()
@@ -123,7 +125,7 @@ def test_a_finger_holding_its_key_keeps_its_posture(monkeypatch):
         for t in range(1, len(expert._targets)):
             for hand in (0, 1):
                 for f in expert._held_fingers(t, hand):
-                    cols = [19 * hand + a for a in FINGER_ACTUATORS[f % 5]]
+                    cols = [19 * hand + a for a in env.scene.hand_layout.finger(f % 5)]
                     out.append(np.abs(expert._targets[t, cols] - expert._targets[t - 1, cols]).max())
         return np.array(out)
 
@@ -157,7 +159,7 @@ def test_expert_recovers_after_its_hands_are_pushed_off_the_song():
     """20 steps (1 s) of random actions a third into Twinkle throw the hands centimetres off
     their path; the expert plays the rest from there. Measured (seeds 0-2 of the push): F1 over
     the rest 0.87-0.92 (0.946 unperturbed), 0.92-0.94 from 10 steps (0.5 s) after the push."""
-    from rp1m_bench.evaluation.actors import PushedActor
+    from rp1m_bench.actors import PushedActor
     from rp1m_bench.evaluation.metrics import key_press_f1
 
     env = PianoEnv(TWINKLE)

@@ -8,8 +8,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
 from conftest import make_world
+
 from rp1m_bench.leaderboard import VerificationError, make_submission, render, verify
 from rp1m_bench.train import TrainSettings, train
 
@@ -127,11 +127,11 @@ def test_render_builds_a_sortable_page_in_a_real_browser(world, tmp_path):
 
 
 def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path, monkeypatch):
-    from rp1m_bench import grid
+    from rp1m_bench import benchmark
 
-    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2, 3], steps=3, root=world["root"], runs=tmp_path / "runs",
+    settings = benchmark.GridSettings(policies=["bc-mlp"], songs=[2, 3], steps=3, root=world["root"], runs=tmp_path / "runs",
                                  results=tmp_path / "results", batch_size=16, workers=1, progress=False)
-    out = grid.run_grid(settings)
+    out = benchmark.run_grid(settings)
     rows = out["rows"]
     assert {(r["policy"], r["songs"], r["split"]) for r in rows} >= {
         ("bc-mlp", 2, "id"), ("bc-mlp", 3, "ood"), ("none", None, "id"), ("random", None, "ood")}
@@ -150,46 +150,46 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
         raise AssertionError("a finished cell was trained again")
 
     monkeypatch.setattr("rp1m_bench.train.train", no_training)
-    again = grid.run_grid(settings)
+    again = benchmark.run_grid(settings)
     assert again["rows"] == rows
 
 
 def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
     """One budgets file sets each policy's steps, batch and seeds; the floors cover every seed."""
-    from rp1m_bench import grid
+    from rp1m_bench import benchmark
     from rp1m_bench.errors import Rp1mError
 
     path = tmp_path / "budgets.yaml"
     path.write_text("bc-mlp: {steps: 2, batch_size: 8, seeds: [0, 1], overrides: {hidden_dims: [16]}}\n")
-    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=999, root=world["root"], runs=tmp_path / "runs",
+    settings = benchmark.GridSettings(policies=["bc-mlp"], songs=[2], steps=999, root=world["root"], runs=tmp_path / "runs",
                                  results=tmp_path / "results", workers=1, progress=False,
-                                 budgets=grid.load_budgets(path))
-    rows = grid.run_grid(settings)["rows"]
+                                 budgets=benchmark.load_budgets(path))
+    rows = benchmark.run_grid(settings)["rows"]
     cells = tmp_path / "results" / "cells"
     for seed in (0, 1):
         cell = json.loads((cells / f"bc-mlp-2-s{seed}.json").read_text())
         assert cell["grid"] == {"steps": 2, "batch_size": 8, "inference": None, "overrides": {"hidden_dims": [16]}}
         assert (cells / f"none-s{seed}.json").exists() and (cells / f"random-s{seed}.json").exists()
     assert {r["seeds"] for r in rows if r["policy"] in ("bc-mlp", "none", "random")} == {2}
-    one_seed = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, batch_size=8, root=world["root"],
+    one_seed = benchmark.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, batch_size=8, root=world["root"],
                                  runs=tmp_path / "runs", results=tmp_path / "results", workers=1, progress=False,
                                  overrides={"hidden_dims": [16]})
-    again = grid.run_grid(one_seed)["rows"]  # seed 0 only, a finished cell: the table still has both floors
+    again = benchmark.run_grid(one_seed)["rows"]  # seed 0 only, a finished cell: the table still has both floors
     assert {r["seeds"] for r in again if r["policy"] in ("none", "random")} == {2}
     for text, problem in (("bc-mlp: {step: 2}", "unknown budget keys ['step']"), ("dp-x: {steps: 2}", "unknown policy 'dp-x'"),
                           ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3")):
         path.write_text(text)
         with pytest.raises(Rp1mError, match=re.escape(problem)):
-            grid.load_budgets(path)
+            benchmark.load_budgets(path)
 
 
 def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
-    from rp1m_bench import grid
+    from rp1m_bench import benchmark
     from rp1m_bench.dataset import episodes_table
 
-    settings = grid.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, root=tmp_path / "rp1m", rollouts=1,
+    settings = benchmark.GridSettings(policies=["bc-mlp"], songs=[2], steps=2, root=tmp_path / "rp1m", rollouts=1,
                                  runs=tmp_path / "runs", results=tmp_path / "results", batch_size=8, workers=1,
                                  progress=False)
-    grid.run_grid(settings)
+    benchmark.run_grid(settings)
     assert sorted(episodes_table(tmp_path / "rp1m")["song_id"]) == ["midi:m0#0", "midi:m1#0"]
     assert (tmp_path / "results" / "table.md").exists()

@@ -276,9 +276,10 @@ def test_lerobot_actor_scores_a_lerobot_train_checkpoint(world, trained):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
     from lerobot.policies.factory import get_policy_class, make_pre_post_processors
 
-    from rp1m_bench.dataset.features import to_observation
-    from rp1m_bench.evaluation import METRIC_KEYS, evaluate_song, make_actor
-    from rp1m_bench.evaluation.lerobot_actor import resolve_checkpoint
+    from rp1m_bench.actors import make_actor
+    from rp1m_bench.actors.lerobot import resolve_checkpoint
+    from rp1m_bench.env import to_observation
+    from rp1m_bench.evaluation import METRIC_KEYS, evaluate_song
 
     out, run = trained
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
@@ -315,8 +316,8 @@ def test_lerobot_actor_scores_a_lerobot_train_checkpoint(world, trained):
 
 
 def test_lerobot_actor_names_a_folder_that_is_not_a_checkpoint(tmp_path):
+    from rp1m_bench.actors import make_actor
     from rp1m_bench.errors import ActorError
-    from rp1m_bench.evaluation import make_actor
 
     empty = tmp_path / "empty"
     empty.mkdir()
@@ -334,7 +335,7 @@ def test_lerobot_actor_names_a_folder_that_is_not_a_checkpoint(tmp_path):
     with pytest.raises(ActorError, match="need a checkpoint"):
         make_actor("lerobot:")
     # lerobot is imported only when a lerobot actor is made, and not for a bad folder
-    code = ("import sys; from rp1m_bench.evaluation import make_actor; make_actor('none')\n"
+    code = ("import sys; from rp1m_bench.actors import make_actor; make_actor('none')\n"
             f"try: make_actor('lerobot:{empty}')\nexcept Exception: pass\n"
             "assert not [m for m in sys.modules if m.startswith('lerobot')], 'lerobot imported'")
     check = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
@@ -344,13 +345,15 @@ def test_lerobot_actor_names_a_folder_that_is_not_a_checkpoint(tmp_path):
 def test_lerobot_actor_rollouts_are_reproducible_from_the_seed(world, tmp_path):
     import numpy as np
 
+    from rp1m_bench import play
+    from rp1m_bench.actors import make_actor
     from rp1m_bench.env import PianoEnv
     from rp1m_bench.errors import ActorError
-    from rp1m_bench.evaluation import evaluator, make_actor, rollout
     from rp1m_bench.music import load_song
+    from rp1m_bench.play import rollout
 
     folder = save_untrained(world, "rp1m_dp_u", tmp_path / "dp-u")
-    env = next(iter(evaluator._WORKER_ENVS.values()), None) or PianoEnv()
+    env = next(iter(play._WORKER_ENVS.values()), None) or PianoEnv()
     env.set_song(load_song(SONG))
     actor = make_actor(f"lerobot:{folder}")
     assert actor.config.inference == "ddim" and actor.config.inference_steps == 4

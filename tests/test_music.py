@@ -3,8 +3,8 @@
 import numpy as np
 import pretty_midi
 import pytest
-
 from conftest import write_midi
+
 from rp1m_bench.errors import SongError
 from rp1m_bench.music import load_piece, load_song, load_songs, parse_song_id
 from rp1m_bench.music.sources import folder_pieces

@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import write_midi
+
 from rp1m_bench.render import fingering_figure, piano_roll, record, render, struck_notes
 from rp1m_bench.render.video import probe
 

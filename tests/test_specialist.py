@@ -8,9 +8,9 @@ import torch
 from torch.nn import functional as F
 
 from rp1m_bench.cli import main
-from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
-from rp1m_bench.experts.droq.train import train_specialist
 from rp1m_bench.evaluation import evaluate_song
+from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
+from rp1m_bench.train.specialist import train_specialist
 
 SONG = "robopianist:TwinkleTwinkleRousseau#0"
 TINY = {"hidden_dims": [32, 32], "batch_size": 16, "warmup_steps": 60, "buffer_size": 1000, "compile": False}
@@ -56,45 +56,6 @@ def test_compiled_update_computes_the_eager_update(mode, tol):
         torch.testing.assert_close(agents[True].tensors()[key], value, atol=tol, rtol=tol, msg=key)
     dropped = agents[False].critic.dropout_masks(16)
     assert [m.shape for m in dropped] == [(2, 16, 32)] * 2 and 0 < sum(int((m == 0).sum()) for m in dropped) < 100
-
-
-def test_checkpoints_in_the_older_critic_layouts_still_resume():
-    """Checkpoints saved with the critics' first layer per member, (n, in, out), or before that as
-    one layer over [observation, action], (n, in + act, out), load to the same state."""
-    config = DroQConfig.load(overrides=TINY)
-    a = DroQ(10, 3, config, seed=0)
-    batch = (torch.rand(16, 10), torch.rand(16, 3) * 2 - 1, torch.rand(16), torch.rand(16, 10), torch.ones(16))
-    a.update(*batch)
-    new = a.tensors()
-    names = [n for n, _ in a.critic.named_parameters()]
-    first, act_in = names.index("layers.0.weight"), names.index("action_in")
-    per_member = {}
-    for key, value in new.items():
-        net, _, rest = key.partition(".")
-        in_first = rest in ("layers.0.weight", "layers.0.bias") or (net == "critic_opt" and rest.split(".")[0] in
-                                                                    (str(first), str(first + 1)))
-        if in_first and value.shape == (10, 64):
-            value = value.view(10, 2, 32).transpose(0, 1).contiguous()  # (n, in, out)
-        elif in_first and value.shape == (64,):
-            value = value.view(2, 1, 32)
-        per_member[key] = value
-    assert per_member["critic.layers.0.weight"].shape == (2, 10, 32)
-    joint = {k: v for k, v in per_member.items() if not k.startswith("critic_opt.") and not k.endswith("action_in")}
-    for net in ("critic", "target_critic"):
-        joint[f"{net}.layers.0.weight"] = torch.cat([per_member[f"{net}.layers.0.weight"], per_member[f"{net}.action_in"]], 1)
-    old_names = [n for n in names if n != "action_in"]
-    for i, name in enumerate(old_names):
-        for stat in ("step", "exp_avg", "exp_avg_sq"):
-            value = per_member[f"critic_opt.{names.index(name)}.{stat}"]
-            if name == "layers.0.weight" and stat != "step":
-                value = torch.cat([value, per_member[f"critic_opt.{act_in}.{stat}"]], 1)
-            joint[f"critic_opt.{i}.{stat}"] = value
-    assert joint["critic.layers.0.weight"].shape == (2, 13, 32)
-    for old in (per_member, joint):
-        b = DroQ(10, 3, config, seed=1)
-        b.load_tensors(old)
-        for key, value in new.items():
-            torch.testing.assert_close(b.tensors()[key], value, msg=key)
 
 
 def test_train_resume_and_seeded_repeat(tmp_path):
@@ -155,7 +116,7 @@ def test_replay_next_observations_across_episodes_and_wraparound(tmp_path):
 @pytest.mark.slow
 def test_specialists_fan_out_over_ray(tmp_path):
     pytest.importorskip("ray")
-    from rp1m_bench.experts.droq.train import train_specialists
+    from rp1m_bench.train.specialist import train_specialists
 
     songs = ["robopianist:TwinkleTwinkleRousseau#0", "robopianist:CMajorScaleTwoHands#0"]
     results = train_specialists(songs, 40, tmp_path, overrides={**TINY, "warmup_steps": 20}, eval_every=40,

@@ -8,9 +8,9 @@ import json
 from pathlib import Path
 
 import pytest
+from conftest import make_world
 from safetensors.torch import load_file
 
-from conftest import make_world
 from rp1m_bench.cli import main
 from rp1m_bench.train import TrainSettings, train
 
@@ -164,3 +164,34 @@ def test_eval_cli_scores_a_checkpoint(world, tmp_path, capsys):
                  "--workers", "1", "--json"])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and 0.0 <= report["songs"][0]["f1"] <= 1.0
+
+
+def test_a_kill_between_the_two_renames_of_a_save_resumes_from_the_last_checkpoint(world, tmp_path, monkeypatch):
+    """Saving swaps the checkpoint folder in with two renames; killed between them, only
+    checkpoint.old is left, and the next run puts it back and resumes instead of starting over."""
+    import rp1m_bench.checkpoint as checkpoint
+    from rp1m_bench.atomic import swap_in
+
+    whole = train(settings(world, tmp_path / "whole"))
+    saves = []
+
+    class Killed(BaseException):
+        pass
+
+    def kill() -> None:
+        raise Killed
+
+    def swap_then_die(built, folder):
+        saves.append(folder)
+        swap_in(built, folder, between=kill if len(saves) == 2 else None)
+
+    monkeypatch.setattr(checkpoint, "swap_in", swap_then_die)
+    with pytest.raises(Killed):
+        train(settings(world, tmp_path / "run"))
+    ckpt = tmp_path / "run" / "checkpoint"
+    assert not ckpt.exists() and (tmp_path / "run" / "checkpoint.old" / "policy.json").exists()
+    monkeypatch.undo()
+    resumed = train(settings(world, tmp_path / "run"))
+    assert resumed.resumed_from == 10 and not (tmp_path / "run" / "checkpoint.old").exists()
+    w, v = weights(whole.out), weights(resumed.out)
+    assert all((w[k] == v[k]).all() for k in w)

@@ -6,3 +6,9 @@ hidden_dims: [512, 512, 512]
 batch_size: 1024
 optimizer: adam
 lr: 1.0e-4
+weight_decay: 0.0
+betas: [0.9, 0.999]
+grad_clip_norm: 0.0      # 0: no clipping
+lr_warmup_steps: 0
+lr_scheduler: constant
+ema_power: 0.0           # no EMA

@@ -16,3 +16,8 @@ optimizer: adamw
 lr: 1.0e-4
 weight_decay: 0.1
 betas: [0.9, 0.95]
+grad_clip_norm: 0.0      # 0: no clipping
+lr_warmup_steps: 0
+lr_scheduler: constant
+ema_power: 0.0           # no EMA
+temperature: 1.0         # of the bin distribution when acting

@@ -21,3 +21,4 @@ weight_decay: 1.0e-4
 betas: [0.9, 0.95]
 lr_warmup_steps: 1000
 lr_scheduler: cosine
+grad_clip_norm: 0.0      # 0: no clipping

@@ -20,3 +20,4 @@ weight_decay: 1.0e-6
 betas: [0.95, 0.999]
 lr_warmup_steps: 500
 lr_scheduler: cosine
+grad_clip_norm: 0.0      # 0: no clipping

@@ -7,7 +7,7 @@ few steps (the fast mode), on the same weights. Samples are clipped to [-1, 1], 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import torch
 from torch import nn
@@ -18,35 +18,31 @@ from policies.diffusion.transformer import TransformerForDiffusion
 from policies.diffusion.unet1d import ConditionalUnet1D
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DiffusionConfig(PolicyConfig):
-    n_obs_steps: int = 1
-    horizon: int = 4
-    n_action_steps: int = 4
-    num_train_timesteps: int = 100
-    beta_schedule: str = "squaredcos_cap_v2"
-    prediction_type: str = "epsilon"
-    clip_sample: bool = True
-    inference: str = "ddpm"  # ddpm: all training steps; ddim: `inference_steps` of them
-    inference_steps: int = 100
-    ema_power: float = 0.75
+    num_train_timesteps: int
+    beta_schedule: str
+    prediction_type: str
+    clip_sample: bool
+    inference: str  # ddpm: all training steps; ddim: `inference_steps` of them
+    inference_steps: int
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DPUConfig(DiffusionConfig):
-    down_dims: list[int] = field(default_factory=lambda: [256, 512, 1024])
-    diffusion_step_embed_dim: int = 256
-    kernel_size: int = 5
-    n_groups: int = 8
+    down_dims: list[int]
+    diffusion_step_embed_dim: int
+    kernel_size: int
+    n_groups: int
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DPTConfig(DiffusionConfig):
-    n_layer: int = 8
-    n_head: int = 4
-    n_emb: int = 156
-    p_drop_emb: float = 0.0
-    p_drop_attn: float = 0.3
+    n_layer: int
+    n_head: int
+    n_emb: int
+    p_drop_emb: float
+    p_drop_attn: float
 
 
 class DiffusionPolicy(Policy):
@@ -114,7 +110,6 @@ class DiffusionPolicy(Policy):
 
 class DPU(DiffusionPolicy):
     name = "dp-u"
-    config_class = DPUConfig
 
     def build_net(self):
         c = self.config
@@ -133,7 +128,6 @@ class DPU(DiffusionPolicy):
 
 class DPT(DiffusionPolicy):
     name = "dp-t"
-    config_class = DPTConfig
 
     def build_net(self):
         c = self.config

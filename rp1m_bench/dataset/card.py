@@ -8,6 +8,7 @@ import numpy as np
 
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.load import collection_info, dataset_root, episodes_table
+from rp1m_bench.music.splits import split_songs, subsets
 
 CITATION = """@inproceedings{zhao2024rp1m,
   title     = {{RP1M}: A Large-Scale Motion Dataset for Piano Playing with Bi-Manual Dexterous Robot Hands},
@@ -50,8 +51,6 @@ def _source(song_id: str) -> str:
 
 def card_text(root: Path | None = None, repo_id: str = F.REPO_ID) -> str:
     """Returns the card's description: features, songs, counts, F1 statistics, expert, licences."""
-    from rp1m_bench.music.splits import split_songs, subsets
-
     root = dataset_root(root, repo_id)
     table = episodes_table(root, repo_id)
     info = collection_info(root, repo_id)

@@ -19,8 +19,22 @@ import uuid
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from lerobot.datasets.aggregate import aggregate_datasets
+from lerobot.utils.constants import HF_LEROBOT_HOME
+
+from rp1m_bench.actors import make_actor
+from rp1m_bench.atomic import recover, staging, swap_in
 from rp1m_bench.dataset import features as F
+from rp1m_bench.dataset.writer import create_writer
+from rp1m_bench.env.scene import PHYSICS_TIMESTEP
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation.metrics import rollout_metrics
+from rp1m_bench.music import load_song
+from rp1m_bench.music.goals import RP1M
+from rp1m_bench.music.splits import split_songs, subsets
+from rp1m_bench.parallel import fan_out
+from rp1m_bench.play import episode_seed, rollout, worker_env
+from rp1m_bench.progress import progress_bar
 
 DEFAULT_EXPERT = "expert:noise=0.01"
 COLLECTION_FILE = "meta/rp1m_collection.json"
@@ -30,15 +44,11 @@ _SHARD_MARK = "rp1m_shard.json"
 
 def default_root(repo_id: str = F.REPO_ID) -> Path:
     """Returns where `LeRobotDataset(repo_id)` looks: `$HF_LEROBOT_HOME/<repo_id>`."""
-    from lerobot.utils.constants import HF_LEROBOT_HOME
-
     return Path(HF_LEROBOT_HOME) / repo_id
 
 
 def resolve_songs(spec: list[str] | None) -> list[str]:
     """Returns the song ids of `--songs`: a nested subset size, `all` (the whole pool), or ids."""
-    from rp1m_bench.music.splits import split_songs, subsets
-
     spec = spec or [str(subsets()[0])]
     if len(spec) == 1 and spec[0].isdigit():
         return split_songs("train", int(spec[0]))
@@ -84,11 +94,6 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
 
     Runs in a worker. The shard appears only when complete (written under a temporary name).
     """
-    from rp1m_bench.dataset.writer import create_writer
-    from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.evaluation.evaluator import rollout, song_seed, worker_env
-    from rp1m_bench.music import load_song
-
     final = Path(shard)
     if (final / _SHARD_MARK).exists():
         return json.loads((final / _SHARD_MARK).read_text())
@@ -101,12 +106,12 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
     episodes = []
     start = time.process_time()
     for k in range(rollouts):
-        episode_seed = song_seed(seed, f"{song_id}/{k}")
-        episode = rollout(env, actor, episode_seed, keep_observations=True)
-        m = episode.metrics()
+        seed_k = episode_seed(seed, f"{song_id}/{k}")
+        episode = rollout(env, actor, seed_k, keep_observations=True)
+        m = rollout_metrics(episode)
         meta = {
             "rp1m/song_id": song_id, "rp1m/piece": song.piece, "rp1m/chunk": song.chunk,
-            "rp1m/expert": expert, "rp1m/seed": episode_seed,
+            "rp1m/expert": expert, "rp1m/seed": seed_k,
             "rp1m/precision": m["precision"], "rp1m/recall": m["recall"], "rp1m/f1": m["f1"],
             "rp1m/sustain_f1": m["sustain_f1"], "rp1m/onset_f1": m["onset_f1"],
         }
@@ -135,13 +140,7 @@ def _collect_song_safely(*args) -> dict:
 
 def _prepare_root(root: Path) -> None:
     """Clears what a previous run or a failed Hub lookup left at `root`, or refuses a foreign folder."""
-    for merging in root.parent.glob(f".{root.name}.merging-*"):  # a merge killed midway
-        shutil.rmtree(merging, ignore_errors=True)
-    old = root.with_name(root.name + ".old")
-    if old.exists() and not root.exists():  # killed between the two renames of a merge
-        os.replace(old, root)
-    elif old.exists():
-        shutil.rmtree(old)
+    recover(root)  # a merge killed midway, or between its two renames
     if not root.exists():
         return
     if not any(root.iterdir()):  # LeRobotDataset("rp1m") leaves an empty folder after a failed Hub call
@@ -169,23 +168,19 @@ def _is_complete(root: Path, request: Request) -> bool:
 
 def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks: list[dict],
            errors: dict[str, str]) -> None:
-    from lerobot.datasets.aggregate import aggregate_datasets
-
-    tmp = root.with_name(f".{root.name}.merging-{uuid.uuid4().hex[:8]}")
+    tmp = staging(root)
     aggregate_datasets(repo_ids=[repo_id] * len(shards), aggr_repo_id=repo_id, roots=shards,
                        aggr_root=tmp, data_files_size_in_mb=MERGED_FILE_MB)
     info = {
         "request": asdict(request), "errors": errors,
         "episodes": sum(len(m["episodes"]) for m in marks), "frames": sum(m["frames"] for m in marks),
-        "settings": {"control_timestep": 0.05, "physics_timestep": 0.005, "stretch": 1.25,
-                     "lookahead": F.LOOKAHEAD, "chunk_steps": 550, "gravity_compensation": True},
+        "settings": {"control_timestep": RP1M.control_timestep, "physics_timestep": PHYSICS_TIMESTEP,
+                     "stretch": RP1M.stretch, "lookahead": F.LOOKAHEAD, "chunk_steps": RP1M.chunk_steps,
+                     "gravity_compensation": True},
     }
     (tmp / COLLECTION_FILE).write_text(json.dumps(info, indent=1))
     (tmp / SONGS_FILE).write_text(json.dumps(song_summary(marks), indent=1))
-    if root.exists():
-        os.replace(root, root.with_name(root.name + ".old"))
-    os.replace(tmp, root)
-    shutil.rmtree(root.with_name(root.name + ".old"), ignore_errors=True)
+    swap_in(tmp, root)
 
 
 def song_summary(marks: list[dict]) -> dict[str, dict]:
@@ -210,10 +205,6 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             workers: int | None = None, ray_address: str | None = None,
             midi_dir: Path | None = None, progress: bool = True) -> CollectResult:
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably."""
-    from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.progress import progress_bar
-    from rp1m_bench.parallel import fan_out
-
     if rollouts < 1:
         raise Rp1mError(f"--rollouts must be at least 1, got {rollouts}")
     if not songs:

@@ -21,7 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from rp1m_bench.dataset import features as F
+from rp1m_bench.dataset.collect import default_root
+from rp1m_bench.dataset.writer import create_writer
+from rp1m_bench.env import build_scene
+from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation.metrics import episode_metrics
+from rp1m_bench.progress import progress_bar
 
 ARRAYS = ("actions", "goals", "hand_fingertips", "hand_joints", "piano_states")
 _GROUP = re.compile(r"^(?P<env>.+)_(?P<idx>\d+)$")
@@ -31,9 +37,6 @@ GOAL = 89
 
 def _key_down_fraction() -> np.ndarray:
     """Returns, per key, the normalized position above which RoboPianist counts the key as pressed."""
-    from rp1m_bench.env import build_scene
-    from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD
-
     top = build_scene().key_range[:, 1]
     return 1.0 - KEY_ACTIVATION_THRESHOLD / top
 
@@ -78,8 +81,6 @@ def read_group(group, name: str) -> dict[str, np.ndarray]:
 
 def group_episodes(arrays: dict[str, np.ndarray], name: str, down: np.ndarray):
     """Yields (feature arrays, f1 metrics) for each trajectory of a task group."""
-    from rp1m_bench.evaluation.metrics import episode_metrics
-
     actions = arrays["actions"].astype(np.float32)
     goals = _goals(arrays["goals"].astype(np.float32), name)
     piano = _piano(arrays["piano_states"].astype(np.float32), actions, name)
@@ -109,9 +110,6 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
     """Writes the zarr data at `path` as a LeRobotDataset at `root`; returns counts and errors by group."""
     import zarr
 
-    from rp1m_bench.dataset.collect import default_root
-    from rp1m_bench.dataset.writer import create_writer
-    from rp1m_bench.progress import progress_bar
 
     path = Path(path)
     try:

@@ -1,8 +1,6 @@
-"""The RP1M LeRobot features: the paper's 1144-dim observation split into state and environment.
-
-`observation.state` (76) = hand joints 2×23 + fingertip positions 2×15: what the robot knows of itself.
-`observation.environment_state` (1068) = piano keys 88 + sustain 1 + goal 11×89: the piano and the music.
-Concatenated in that order they are the environment's observation, entry for entry (`to_observation`).
+"""The RP1M LeRobot features: the paper's 1144-dim observation as `observation.state` (76) and
+`observation.environment_state` (1068) (the split is the environment's: `rp1m_bench.env.observation`),
+the 39-dim action, the fingering the reward found, reward and done, with per-dimension names.
 """
 
 from __future__ import annotations
@@ -11,20 +9,20 @@ import functools
 
 import numpy as np
 
-from rp1m_bench.env import FINGER_NAMES, observation_layout
+from rp1m_bench.env import (
+    ACTION_DIM,
+    ENVIRONMENT_DIM,
+    FINGER_NAMES,
+    LOOKAHEAD,
+    STATE_DIM,
+    build_scene,
+    split_observation,
+)
 from rp1m_bench.music.library import KEY_NAMES
 
 REPO_ID = "rp1m"
 FPS = 20  # 50 ms control steps
 ROBOT_TYPE = "bimanual_shadow_hand_piano"
-LOOKAHEAD = 10
-
-STATE_PARTS = (
-    "rh_shadow_hand/joints_pos", "lh_shadow_hand/joints_pos",
-    "rh_shadow_hand/fingertip_positions", "lh_shadow_hand/fingertip_positions",
-)
-ENVIRONMENT_PARTS = ("piano/state", "piano/sustain_state", "goal")
-STATE_DIM, ENVIRONMENT_DIM, ACTION_DIM = 76, 1068, 39
 NO_KEY = -1  # fingering entry of a finger that no key was assigned to
 
 # Per-episode columns rp1m adds to lerobot's meta/episodes parquet (see writer.py).
@@ -36,8 +34,6 @@ EPISODE_COLUMNS = (
 
 @functools.cache
 def _hand_names() -> tuple[tuple[str, ...], tuple[str, ...]]:
-    from rp1m_bench.env import build_scene
-
     def short(name: str) -> str:  # "lh_shadow_hand/forearm_tx" -> "lh_forearm_tx"
         hand, _, leaf = name.partition("_shadow_hand/")
         return leaf if leaf.startswith(f"{hand}_") else f"{hand}_{leaf}"
@@ -77,26 +73,6 @@ def feature_spec() -> dict:
         "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
         "next.done": {"dtype": "bool", "shape": (1,), "names": None},
     }
-
-
-def _indices(parts: tuple[str, ...]) -> np.ndarray:
-    layout = observation_layout(LOOKAHEAD)
-    return np.concatenate([np.arange(layout[p].start, layout[p].stop) for p in parts])
-
-
-STATE_INDEX = _indices(STATE_PARTS)
-ENVIRONMENT_INDEX = _indices(ENVIRONMENT_PARTS)
-_INVERSE = np.argsort(np.concatenate([STATE_INDEX, ENVIRONMENT_INDEX]))
-
-
-def split_observation(observation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Returns (state, environment_state) of observations (..., 1144)."""
-    return observation[..., STATE_INDEX], observation[..., ENVIRONMENT_INDEX]
-
-
-def to_observation(state: np.ndarray, environment_state: np.ndarray) -> np.ndarray:
-    """Returns the environment's 1144-dim observation from the two dataset features."""
-    return np.concatenate([state, environment_state], axis=-1)[..., _INVERSE]
 
 
 def episode_arrays(observations: np.ndarray, actions: np.ndarray, fingering: np.ndarray,

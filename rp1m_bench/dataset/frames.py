@@ -107,10 +107,3 @@ class FrameStore:
                 out[key] = tensor[obs_idx]
                 out[f"{key}_is_pad"] = obs_pad
         return out
-
-    def batches(self, batch_size: int, generator: torch.Generator | None = None, drop_last: bool = True):
-        """Yields shuffled batches covering every frame once (one epoch)."""
-        order = torch.randperm(len(self), generator=generator).to(self.device)
-        stop = len(order) - (len(order) % batch_size if drop_last else 0)
-        for start in range(0, stop, batch_size):
-            yield self.batch(order[start:start + batch_size])

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from rp1m_bench.dataset import features as F
+from rp1m_bench.dataset.convert import _key_down_fraction
+from rp1m_bench.dataset.frames import read_columns
 from rp1m_bench.dataset.load import dataset_root, episodes_table, open_dataset
-
-BLACK = np.array([(k + 9) % 12 in (1, 3, 6, 8, 10) for k in range(88)])  # key 0 is A0
+from rp1m_bench.music.goals import BLACK_KEYS
 
 
 def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
@@ -19,9 +20,6 @@ def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> di
     A press is a key onset the expert played: the key's state crosses into RoboPianist's pressed
     band (within 0.5° of the bottom) between two frames of an episode.
     """
-    from rp1m_bench.dataset.convert import _key_down_fraction
-    from rp1m_bench.dataset.frames import read_columns
-
     root = dataset_root(root, repo_id)
     dataset = open_dataset(root, repo_id)
     cols = read_columns(dataset, ["observation.environment_state", "episode_index"])
@@ -38,8 +36,8 @@ def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> di
     return {
         "presses_per_key": presses.tolist(),
         "total_presses": total,
-        "black_key_share": float(presses[BLACK].sum() / total) if total else 0.0,
-        "white_key_share": float(presses[~BLACK].sum() / total) if total else 0.0,
+        "black_key_share": float(presses[BLACK_KEYS].sum() / total) if total else 0.0,
+        "white_key_share": float(presses[~BLACK_KEYS].sum() / total) if total else 0.0,
         "active_keys_per_piece": active,
         "episode_f1": [float(x) for x in table["f1"]],
         "episodes": len(table), "frames": int(len(episode)),
@@ -58,9 +56,9 @@ def plot_statistics(stats: dict, out: Path) -> list[Path]:
     paths = []
     presses = np.array(stats["presses_per_key"])
     fig, ax = plt.subplots(figsize=(10, 3))
-    ax.bar(np.flatnonzero(~BLACK), presses[~BLACK], color="#d9d9d9", edgecolor="#555", linewidth=0.3,
+    ax.bar(np.flatnonzero(~BLACK_KEYS), presses[~BLACK_KEYS], color="#d9d9d9", edgecolor="#555", linewidth=0.3,
            label=f"white keys ({stats['white_key_share']:.0%})")
-    ax.bar(np.flatnonzero(BLACK), presses[BLACK], color="#222", label=f"black keys ({stats['black_key_share']:.0%})")
+    ax.bar(np.flatnonzero(BLACK_KEYS), presses[BLACK_KEYS], color="#222", label=f"black keys ({stats['black_key_share']:.0%})")
     ax.set(xlabel="key (0 = A0, 87 = C8)", ylabel="presses", title=f"Pressed keys ({stats['total_presses']:,} presses)")
     ax.legend(frameon=False)
     paths.append(out / "pressed_keys.png")

@@ -39,9 +39,6 @@ def exact_feature_stats(array: np.ndarray, quantiles=(0.01, 0.10, 0.50, 0.90, 0.
     lo, hi = np.min(x, axis=0), np.max(x, axis=0)
     mean = np.mean(x, axis=0)
     mean_sq = np.mean(x**2, axis=0)
-    # lerobot folds the batch into its running mean: mean += (batch_mean - mean) * (n / count)
-    mean = mean + (mean - mean) * (n / n)
-    mean_sq = mean_sq + (mean_sq - mean_sq) * (n / n)
     stats = {
         "min": lo, "max": hi, "mean": mean,
         "std": np.sqrt(np.maximum(0, mean_sq - mean**2)), "count": np.array([n]),

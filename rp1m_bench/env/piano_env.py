@@ -10,7 +10,9 @@ import numpy as np
 from dm_env import specs
 
 from rp1m_bench.env import reward as rewards
+from rp1m_bench.env.observation import LOOKAHEAD, observation_layout
 from rp1m_bench.env.scene import (
+    ACTION_DIM,
     FINGER_NAMES,
     KEY_ACTIVATION_THRESHOLD,
     N_SUBSTEPS,
@@ -19,35 +21,16 @@ from rp1m_bench.env.scene import (
     build_scene,
 )
 from rp1m_bench.music import Song, load_song
+from rp1m_bench.music.goals import NUM_KEYS
 
-NUM_KEYS = 88
-ACTION_DIM = 39
 FINGERING_REWARDS = ("ot", "human", "none")
-
-
-def observation_layout(n_steps_lookahead: int = 10) -> dict[str, slice]:
-    """Returns the name -> slice map of the flat observation (1144 entries at lookahead 10)."""
-    sizes = {
-        "goal": (n_steps_lookahead + 1) * (NUM_KEYS + 1),
-        "piano/state": NUM_KEYS,
-        "piano/sustain_state": 1,
-        "rh_shadow_hand/joints_pos": 23,
-        "lh_shadow_hand/joints_pos": 23,
-        "rh_shadow_hand/fingertip_positions": 15,
-        "lh_shadow_hand/fingertip_positions": 15,
-    }
-    layout, start = {}, 0
-    for name, size in sizes.items():
-        layout[name] = slice(start, start + size)
-        start += size
-    return layout
 
 
 @dataclass(frozen=True)
 class EnvConfig:
     """Task options; the defaults are RP1M's."""
 
-    n_steps_lookahead: int = 10
+    n_steps_lookahead: int = LOOKAHEAD
     fingering_reward: str = "ot"  # "ot" (discovered), "human" (the song's labels) or "none"
     disabled_fingers: tuple[int, ...] = ()  # finger numbers 0-9 (see FINGER_NAMES)
     initial_offset: float = 0.0  # hands start shifted along the keyboard by U(-x, x) metres

@@ -16,16 +16,68 @@ import numpy as np
 from dm_control import mjcf
 from dm_control.mjcf import commit_defaults
 
+from rp1m_bench.music.goals import RP1M
+
 PHYSICS_TIMESTEP = 0.005
-CONTROL_TIMESTEP = 0.05
+CONTROL_TIMESTEP = RP1M.control_timestep  # 0.05 s: the goals' step is the control step
 N_SUBSTEPS = round(CONTROL_TIMESTEP / PHYSICS_TIMESTEP)
 KEY_ACTIVATION_THRESHOLD = 0.00872665  # rad (0.5 deg): robopianist's pressed-key threshold
 SUSTAIN_THRESHOLD = 0.5
+N_HAND_ACTUATORS = 19  # per hand: RoboPianist's reduced action space (THJ5, THJ1, LFJ5 removed)
+ACTION_DIM = 2 * N_HAND_ACTUATORS + 1  # both hands, then the sustain pedal
 FINGER_NAMES = tuple(
     f"{hand}_{finger}"
     for hand in ("rh", "lh")
     for finger in ("thumb", "index", "middle", "ring", "little")
 )
+
+
+@dataclass(frozen=True)
+class HandLayout:
+    """Where each actuator sits within one hand's N_HAND_ACTUATORS (the same for both hands),
+    read from the model's actuator names ("A_WRJ1", "A_FFJ3", "forearm_tx", ...)."""
+
+    names: tuple[str, ...]
+
+    @classmethod
+    def from_actuator_names(cls, names: tuple[str, ...]) -> "HandLayout":
+        """Returns the layout of one hand's actuators, named as in the model ('rh_shadow_hand/rh_A_WRJ2')."""
+        leaves = []
+        for name in names:
+            leaf = name.rpartition("/")[2]
+            hand = name.partition("_")[0]
+            leaves.append(leaf.removeprefix(f"{hand}_"))
+        return cls(tuple(leaves))
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    @property
+    def wrist_deviation(self) -> int:
+        return self.index("A_WRJ2")
+
+    @property
+    def wrist_pitch(self) -> int:
+        return self.index("A_WRJ1")
+
+    @property
+    def forearm_tx(self) -> int:
+        return self.index("forearm_tx")
+
+    @property
+    def forearm_ty(self) -> int:
+        return self.index("forearm_ty")
+
+    def finger(self, f: int) -> tuple[int, int, int]:
+        """Returns finger f's (0 thumb .. 4 little) actuators: (J4, J3, the coupled distal J2 | J1+J0)."""
+        if f == 0:
+            return tuple(self.index(f"A_THJ{j}") for j in (4, 3, 2))
+        prefix = "FMRL"[f - 1]
+        return tuple(self.index(f"A_{prefix}FJ{j}") for j in (4, 3, 0))
+
+    def flexion(self, f: int) -> tuple[int, int]:
+        """Returns finger f's two flexion actuators (J3 and the distal one)."""
+        return self.finger(f)[1:]
 
 
 @dataclass(frozen=True)
@@ -50,6 +102,7 @@ class Scene:
     hand_root_body: np.ndarray  # (2,) body moved to shift a hand's start position
     joint_names: tuple[str, ...]  # (46,)
     actuator_names: tuple[str, ...]  # (38,)
+    hand_layout: HandLayout  # each hand's actuators by name
 
 
 @functools.lru_cache(maxsize=1)
@@ -103,6 +156,10 @@ def build_scene() -> Scene:
             chain.append(int(model.body_parentid[chain[-1]]))
         return chain
 
+    names = tuple(a.full_identifier for h in hands for a in h.actuators)
+    layout = HandLayout.from_actuator_names(names[:N_HAND_ACTUATORS])
+    if len(names) != 2 * N_HAND_ACTUATORS or HandLayout.from_actuator_names(names[N_HAND_ACTUATORS:]) != layout:
+        raise RuntimeError(f"robopianist's hands have actuators {names}, not {N_HAND_ACTUATORS} each in one layout")
     tips = [int(i) for h in hands for i in physics.bind(h.fingertip_bodies).element_id]
     forearm_bodies = [int(physics.bind(h.root_body).element_id) for h in hands]
     return Scene(
@@ -123,5 +180,6 @@ def build_scene() -> Scene:
         finger_geoms=tuple(body_geoms(finger_bodies(tip)) for tip in tips),
         hand_root_body=np.asarray(forearm_bodies),
         joint_names=tuple(j.full_identifier for h in hands for j in h.joints),
-        actuator_names=tuple(a.full_identifier for h in hands for a in h.actuators),
+        actuator_names=names,
+        hand_layout=layout,
     )

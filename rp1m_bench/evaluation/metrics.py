@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-MIN_PITCH = 21
+from rp1m_bench.music.goals import MIN_PITCH
 
 
 def per_step_prf(pressed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -93,3 +93,9 @@ def episode_metrics(
         **sustain_f1(sustain_pressed, sustain_target),
         **onset_f1(pressed, target, dt),
     }
+
+
+def rollout_metrics(episode) -> dict[str, float]:
+    """Returns every metric of a `play.Rollout` against its song's goals."""
+    song = episode.song
+    return episode_metrics(episode.pressed, song.notes, episode.sustain, song.sustain, song.control_timestep)

@@ -1,4 +1,5 @@
-"""Experts that play songs: the training-free planned expert (and, later, DroQ specialists)."""
+"""Experts that play songs: the training-free planned expert (`planned`) and the OT-DroQ
+specialists' agent (`droq`)."""
 
 from rp1m_bench.experts.planned import PlannedExpert
 

@@ -6,10 +6,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from rp1m_bench.env.scene import Scene
-
-N_HAND_ACTUATORS = 19
-TX, TY = 17, 18  # forearm slider actuators within a hand's 19
+from rp1m_bench.env.scene import N_HAND_ACTUATORS, Scene
 
 
 class HandKinematics:

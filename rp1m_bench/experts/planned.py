@@ -17,13 +17,15 @@ import sys
 
 import numpy as np
 
+from rp1m_bench.env.scene import N_HAND_ACTUATORS
 from rp1m_bench.experts import cache, kinematics
 from rp1m_bench.experts import plan as plan_module
-from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS, TX, HandKinematics
 from rp1m_bench.experts.cache import MODES
+from rp1m_bench.experts.kinematics import HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
 from rp1m_bench.experts.refine import SEARCHES, OneStepRefiner
 from rp1m_bench.experts.tracker import ServoTracker
+from rp1m_bench.music.goals import BLACK_KEYS
 
 # Geometry of the robopianist piano (metres, world frame; x runs along the keys toward the
 # player, the black keys end at x = 0.015 and their tops are at z = 0.035). The fingertip site
@@ -36,13 +38,11 @@ Y_SLACK = 0.002  # m a pressing fingertip may sit off its key's centre line
 MAX_MISS = 0.004  # m: a pressing finger further off its key than this is not used
 NEAR_NEXT_KEY = 0.03  # m: an idle finger hovers over its next key when the hand is this close
 TX_PRIOR = 0.03  # how softly the IK keeps the forearm where the plan put the hand (it moves to fit the fingers)
-BLACK = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(88)])
 PRESS_WEIGHTS = np.array([3.0, 3.0, 3.0])
 HOVER_WEIGHTS = np.array([0.3, 0.5, 2.0])  # staying up matters most for an idle finger
 RESTRIKE_DY = 0.007  # m: a pressing finger this far off its (unpressed) key lifts and strikes again
 RESTRIKE_Z = 0.015  # m above the key top: ... when it is this low (stuck on a neighbour)
 HOLD_PRIOR = 0.01  # how firmly a finger holding its key keeps the last step's posture
-FINGER_ACTUATORS = [(2, 3, 4)] + [(2 + 3 * i, 3 + 3 * i, 4 + 3 * i) for i in range(1, 5)]  # within a hand's 19
 
 
 class PlannedExpert:
@@ -98,7 +98,7 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, data, self.search, self.budget)
+        self.refiner = OneStepRefiner(scene, self.search, self.budget)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -161,7 +161,7 @@ class PlannedExpert:
         for kin in self._kin:
             u = np.zeros(N_HAND_ACTUATORS)
             y0 = kin.fingertips(u)[2, 1]
-            u[TX] = 0.01
+            u[self.env.scene.hand_layout.forearm_tx] = 0.01
             signs.append(np.sign(kin.fingertips(u)[2, 1] - y0))
         return np.array(signs)
 
@@ -180,7 +180,7 @@ class PlannedExpert:
             hand, idx = divmod(f, 5)
             if f in playing:
                 k = playing[f]
-                x = BLACK_X_RANGE if BLACK[k] else WHITE_X_RANGE
+                x = BLACK_X_RANGE if BLACK_KEYS[k] else WHITE_X_RANGE
                 z = pts[k, 2] - PRESS_DEPTH
                 lower[f] = (x[0], pts[k, 1] - Y_SLACK, z)
                 upper[f] = (x[1], pts[k, 1] + Y_SLACK, z)
@@ -190,7 +190,7 @@ class PlannedExpert:
             x = WHITE_X_RANGE
             nxt = plan.next_key[t, f]
             if nxt >= 0 and abs(pts[nxt, 1] - y) < NEAR_NEXT_KEY:
-                y, x = pts[nxt, 1], (BLACK_X_RANGE if BLACK[nxt] else WHITE_X_RANGE)
+                y, x = pts[nxt, 1], (BLACK_X_RANGE if BLACK_KEYS[nxt] else WHITE_X_RANGE)
             lower[f] = (x[0], y - 2 * Y_SLACK, HOVER_Z)
             upper[f] = (x[1], y + 2 * Y_SLACK, HOVER_Z + 0.05)
             weights[f] = HOVER_WEIGHTS
@@ -208,11 +208,12 @@ class PlannedExpert:
         kin = self._kin[hand]
         tx = self._tx_sign[hand] * (self.plan.hand_y[t, hand] - self._rest_hand_y[hand])
         sl = slice(5 * hand, 5 * hand + 5)
+        layout = self.env.scene.hand_layout
         prior = {}
         if HOLD_PRIOR and t > 0:
             for f in self._held_fingers(t, hand):
-                prior.update({j: (float(u0[j]), HOLD_PRIOR) for j in FINGER_ACTUATORS[f % 5]})
-        prior[TX] = (tx, TX_PRIOR)
+                prior.update({j: (float(u0[j]), HOLD_PRIOR) for j in layout.finger(f % 5)})
+        prior[layout.forearm_tx] = (tx, TX_PRIOR)
 
         def solve(lower, upper, weights, iterations):
             return kin.solve(lower[sl], upper[sl], weights[sl], u0, iterations=iterations, prior=prior)

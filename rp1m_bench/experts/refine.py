@@ -12,12 +12,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD, N_SUBSTEPS, Scene
-from rp1m_bench.experts.kinematics import N_HAND_ACTUATORS
+from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD, N_HAND_ACTUATORS, N_SUBSTEPS, Scene
 
-# Named offsets within one hand's 19 actuators (see scene.actuator_names).
-WRJ2, WRJ1, TX = 0, 1, 17
-FINGER_FLEX = {0: (3, 4), 1: (6, 7), 2: (9, 10), 3: (12, 13), 4: (15, 16)}  # (J3, J0) / thumb
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
@@ -43,10 +39,13 @@ class OneStepRefiner:
     correction at every step (the expert's earlier search).
     """
 
-    def __init__(self, scene: Scene, data: mujoco.MjData, search: str = "gated", budget: int = 8) -> None:
+    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
+        layout = scene.hand_layout
+        self._wrist, self._tx = layout.wrist_pitch, layout.forearm_tx
+        self._flex = {f: layout.flexion(f) for f in range(5)}  # (J3, distal) per finger
         self.model = scene.model
         self.scratch = mujoco.MjData(scene.model)
         self.low, self.high = scene.action_low[:-1], scene.action_high[:-1]
@@ -68,20 +67,20 @@ class OneStepRefiner:
             return d
 
         def wrist(amount):
-            return both(lambda d, p: d.__setitem__(WRJ1, amount))
+            return both(lambda d, p: d.__setitem__(self._wrist, amount))
 
         def lateral(amount):
-            return both(lambda d, p: d.__setitem__(TX, amount))
+            return both(lambda d, p: d.__setitem__(self._tx, amount))
 
         def deeper(d, p):
             for f in p:
-                j3, j0 = FINGER_FLEX[f]
+                j3, j0 = self._flex[f]
                 d[j3] += 0.15
                 d[j0] += 0.3
 
         def lift_idle(d, p):
             for f in set(range(5)) - p:
-                j3, j0 = FINGER_FLEX[f]
+                j3, j0 = self._flex[f]
                 d[j3] -= 0.25
                 d[j0] -= 0.3
 
@@ -108,7 +107,7 @@ class OneStepRefiner:
         for k in np.flatnonzero(goal_keys & ~active):  # a due key not down: push its finger
             f = finger_of_key[k]
             if f >= 0 and f % 5 != 0:
-                j3, j0 = FINGER_FLEX[f % 5]
+                j3, j0 = self._flex[f % 5]
                 base = (f // 5) * N_HAND_ACTUATORS
                 delta[base + j3] += 0.15
                 delta[base + j0] += 0.3
@@ -116,7 +115,7 @@ class OneStepRefiner:
         for k in np.flatnonzero(active & ~goal_keys):  # a wrong key down: lift the idle finger on it
             f = int(np.argmin(np.linalg.norm(tips[:, :2] - key_xy[k], axis=1)))
             if f not in pressing and f % 5 != 0:
-                j3, j0 = FINGER_FLEX[f % 5]
+                j3, j0 = self._flex[f % 5]
                 base = (f // 5) * N_HAND_ACTUATORS
                 delta[base + j3] -= 0.25
                 delta[base + j0] -= 0.3

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from rp1m_bench.leaderboard.submission import read_submission
+from rp1m_bench.render.figures import plot_f1_vs_songs
 
 COLUMNS = [  # key, header, numeric
     ("method", "method", False), ("policy", "policy", False), ("songs", "training songs", True),
@@ -29,41 +30,6 @@ def leaderboard_rows(folder: Path) -> list[dict]:
             "file": path.name,
         })
     return sorted(rows, key=lambda r: -r["ood_f1"])
-
-
-def plot_f1_vs_songs(series: dict[tuple[str, str], list[tuple[int, float]]], path: Path,
-                     floors: dict[tuple[str, str], float] | None = None) -> Path:
-    """Draws F1 against training songs, one line per policy, in-distribution and OOD side by side.
-
-    `series` maps (policy, "id" | "ood") to (songs, F1) points; `floors` maps (actor, split) to a level.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
-    for ax, split, title in ((axes[0], "id", "in-distribution"), (axes[1], "ood", "out-of-distribution")):
-        for (policy, s), pts in series.items():
-            if s == split and pts:
-                pts = sorted(pts)
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
-        for (actor, s), level in (floors or {}).items():
-            if s == split:
-                ax.axhline(level, linestyle="--", linewidth=1, color="grey" if actor == "none" else "silver",
-                           label=f"{actor} floor")
-        ax.set(xscale="log", xlabel="training songs", title=title)
-        ax.grid(alpha=0.3)
-    counts = sorted({p[0] for pts in series.values() for p in pts})
-    for ax in axes:  # ticks at the nested subset sizes, not at powers of ten
-        ax.minorticks_off()
-        ax.set_xticks(counts, [str(n) for n in counts])
-    axes[0].set_ylabel("key-press F1")
-    axes[1].legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def plot(rows: list[dict], path: Path) -> Path:

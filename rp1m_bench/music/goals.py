@@ -13,6 +13,8 @@ from rp1m_bench.errors import SongError
 NUM_KEYS = 88
 MIN_PITCH = 21  # A0
 MAX_PITCH = 108  # C8
+# key k's pitch class, from A0 = key 0: A, A#, B, C, C#, D, D#, E, F, F#, G, G#
+BLACK_KEYS = np.array([k % 12 in (1, 4, 6, 9, 11) for k in range(NUM_KEYS)])
 
 
 @dataclass(frozen=True)

@@ -9,26 +9,19 @@
 from __future__ import annotations
 
 import functools
-import os
 from pathlib import Path
 
+from rp1m_bench.config import configs_dir, read_yaml
 from rp1m_bench.errors import Rp1mError
 
 SPLITS = ("train", "id", "ood")
 
 
-def configs_dir() -> Path:
-    """Returns the folder of the project's configs ($RP1M_CONFIGS, else the repo's configs/)."""
-    return Path(os.environ.get("RP1M_CONFIGS", Path(__file__).resolve().parents[2] / "configs"))
-
-
 @functools.lru_cache(maxsize=4)
 def _load(path: Path) -> dict:
-    import yaml
-
     if not path.is_file():
         raise Rp1mError(f"{path}: split file missing; run `python -m rp1m_bench.music.selection`")
-    return yaml.safe_load(path.read_text())
+    return read_yaml(path)
 
 
 def subsets() -> tuple[int, ...]:

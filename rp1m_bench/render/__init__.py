@@ -9,8 +9,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from rp1m_bench.render import audio as sound
 from rp1m_bench.render.figures import fingering_figure, piano_roll, save, struck_notes
 from rp1m_bench.render.performance import Performance, RendererMissing, record
+from rp1m_bench.render.video import write_mp4
 
 
 def render(song_id: str, actor: str, out: Path, seed: int = 0, video: bool = True, width: int = 640,
@@ -21,9 +23,6 @@ def render(song_id: str, actor: str, out: Path, seed: int = 0, video: bool = Tru
     A missing renderer or synthesizer is reported in the returned `problems` (with what to install);
     the other outputs are still written.
     """
-    from rp1m_bench.render.audio import SynthesizerMissing, synthesize
-    from rp1m_bench.render.video import write_mp4
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     perf = record(song_id, actor, seed, frames=video, width=width, height=height, camera=camera,
@@ -33,8 +32,8 @@ def render(song_id: str, actor: str, out: Path, seed: int = 0, video: bool = Tru
     written["fingering"] = str(save(fingering_figure(perf), out / "fingering.png"))
     if video and perf.frames:
         try:
-            audio = synthesize(perf.pressed, perf.sustain, perf.control_timestep, perf.duration)
-        except SynthesizerMissing as exc:
+            audio = sound.synthesize(perf.pressed, perf.sustain, perf.control_timestep, perf.duration)
+        except sound.SynthesizerMissing as exc:
             audio = None
             problems.append(str(exc))
         fps = round(1 / perf.control_timestep)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.music.goals import onsets
 from rp1m_bench.render.performance import Performance
 
 CORRECT, MISSED, WRONG = (0.2, 0.65, 0.3), (0.62, 0.75, 0.95), (0.85, 0.2, 0.2)
@@ -53,8 +54,6 @@ def piano_roll(perf: Performance):
 def struck_notes(perf: Performance) -> list[dict]:
     """Returns each due note (key, onset, end) and the finger that struck it (the fingertip nearest
     the key when it first went down during the note), or None when it was never pressed."""
-    from rp1m_bench.music.goals import onsets
-
     starts = onsets(perf.notes)
     notes = []
     for t0, key in zip(*np.nonzero(starts)):
@@ -104,4 +103,39 @@ def save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     _plt().close(fig)
+    return path
+
+
+def plot_f1_vs_songs(series: dict[tuple[str, str], list[tuple[int, float]]], path: Path,
+                     floors: dict[tuple[str, str], float] | None = None) -> Path:
+    """Draws F1 against training songs, one line per policy, in-distribution and OOD side by side.
+
+    `series` maps (policy, "id" | "ood") to (songs, F1) points; `floors` maps (actor, split) to a level.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
+    for ax, split, title in ((axes[0], "id", "in-distribution"), (axes[1], "ood", "out-of-distribution")):
+        for (policy, s), pts in series.items():
+            if s == split and pts:
+                pts = sorted(pts)
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=policy)
+        for (actor, s), level in (floors or {}).items():
+            if s == split:
+                ax.axhline(level, linestyle="--", linewidth=1, color="grey" if actor == "none" else "silver",
+                           label=f"{actor} floor")
+        ax.set(xscale="log", xlabel="training songs", title=title)
+        ax.grid(alpha=0.3)
+    counts = sorted({p[0] for pts in series.values() for p in pts})
+    for ax in axes:  # ticks at the nested subset sizes, not at powers of ten
+        ax.minorticks_off()
+        ax.set_xticks(counts, [str(n) for n in counts])
+    axes[0].set_ylabel("key-press F1")
+    axes[1].legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
     return path

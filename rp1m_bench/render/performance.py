@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rp1m_bench.actors import make_actor
+from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation import metrics
+from rp1m_bench.music import load_song
+from rp1m_bench.play import episode_seed, rollout
+from rp1m_bench.progress import progress_bar
 
 PRESSED_RIGHT = (0.2, 0.75, 0.3, 1.0)
 PRESSED_WRONG = (0.9, 0.2, 0.2, 1.0)
@@ -78,17 +84,10 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
            midi_dir=None, progress: bool = True) -> Performance:
     """Plays `actor_spec` on `song_id` with the shared evaluator's rollout and returns the performance
     (frames too, when it can render)."""
-    from rp1m_bench.env import EnvConfig, PianoEnv
-    from rp1m_bench.evaluation import metrics
-    from rp1m_bench.evaluation.actors import make_actor
-    from rp1m_bench.evaluation.evaluator import rollout, song_seed
-    from rp1m_bench.music import load_song
-    from rp1m_bench.progress import progress_bar
-
     song = load_song(song_id, midi_dir=midi_dir)
     env = PianoEnv(song, EnvConfig())
     steps = song.n_steps if max_steps is None else min(song.n_steps, max_steps)
-    episode_seed = song_seed(seed, song_id)
+    seed_of_episode = episode_seed(seed, song_id)
     renderer, frame_error = None, None
     if frames:
         try:
@@ -97,7 +96,7 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
             frame_error = str(exc)
     scene = env.scene
     colours = env.model.geom_rgba[scene.key_geom].copy()
-    env.reset(seed=episode_seed)
+    env.reset(seed=seed_of_episode)
     key_positions = env.data.geom_xpos[scene.key_geom] + scene.key_press_offset  # at rest, as the OT reward
     fingertips, images = np.zeros((steps, 10, 3)), []
 
@@ -117,13 +116,13 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
             advance()
 
         try:
-            episode = rollout(env, make_actor(actor_spec), episode_seed, on_step=after_step, max_steps=steps)
+            episode = rollout(env, make_actor(actor_spec), seed_of_episode, on_step=after_step, max_steps=steps)
         finally:
             env.model.geom_rgba[scene.key_geom] = colours
             if renderer is not None:
                 renderer.close()
     out = Performance(
-        song.id, actor_spec, episode_seed, song.notes[:steps], song.sustain[:steps], episode.pressed,
+        song.id, actor_spec, seed_of_episode, song.notes[:steps], song.sustain[:steps], episode.pressed,
         episode.sustain, episode.fingering, fingertips, key_positions, song.control_timestep,
         frames=images, frame_error=frame_error,
     )

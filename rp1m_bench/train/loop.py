@@ -21,10 +21,25 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from accelerate import Accelerator
+from diffusers.optimization import get_scheduler
+from diffusers.training_utils import EMAModel
 from safetensors.torch import load_file
 
+from policies import make_config, make_policy
+from policies.base import make_ema
+from policies.checkpoint import CheckpointError, read_meta, save_policy
+from policies.normalizer import Normalizer
 from rp1m_bench import precision
+from rp1m_bench.atomic import recover
+from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
+from rp1m_bench.dataset import dataset_root, episodes_table, open_dataset
+from rp1m_bench.dataset.frames import FrameStore, Horizons
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation import evaluate, mean_metrics
+from rp1m_bench.music.splits import split_songs, subsets
+
+TRAINING_STATE, TRAINING_STATE_JSON = "training_state.safetensors", "training_state.json"
 
 
 @dataclass
@@ -83,9 +98,6 @@ def pick_device(device: str) -> str:
 
 def training_episodes(settings: TrainSettings) -> tuple[list[str], list[int], str]:
     """Returns (training songs, episode indices, dataset id) for the settings, or raises saying why not."""
-    from rp1m_bench.dataset import dataset_root, episodes_table
-    from rp1m_bench.music.splits import split_songs, subsets
-
     if settings.songs not in subsets():
         raise Rp1mError(f"--songs must be one of the nested subset sizes {list(subsets())}, got {settings.songs}")
     songs = split_songs("train", settings.songs)
@@ -119,24 +131,52 @@ def _wandb(settings: TrainSettings, out: Path, config: dict):
                       dir=str(out), mode=settings.wandb_mode, config=config, reinit=True)
 
 
-def train(settings: TrainSettings) -> TrainResult:
-    """Trains (or resumes) a policy on the RP1M dataset; returns where it went and its history."""
-    from diffusers.optimization import get_scheduler
-    from diffusers.training_utils import EMAModel
+@dataclass
+class _Run:
+    """What one training run holds while it trains (built by `_start`)."""
 
-    from policies import make_config, make_policy
-    from policies.checkpoint import CheckpointError, policy_meta, read_meta
-    from policies.normalizer import Normalizer
-    from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors, write_atomically
-    from rp1m_bench.dataset import open_dataset
-    from rp1m_bench.dataset.frames import FrameStore, Horizons
+    settings: TrainSettings
+    config: object
+    policy: torch.nn.Module
+    optimizer: torch.optim.Optimizer
+    scheduler: object
+    ema: EMAModel | None
+    generator: torch.Generator
+    store: FrameStore
+    accelerator: Accelerator
+    device: str
+    mixed: str
+    out: Path
+    meta: dict  # policy.json's fields beyond the policy's own (dataset, songs, seed, ...)
+    fit_info: dict
+    step: int = 0
+    history: list = field(default_factory=list)
 
-    from accelerate import Accelerator
+    @property
+    def checkpoint(self) -> Path:
+        return self.out / "checkpoint"
 
+    @property
+    def main(self) -> bool:
+        return self.accelerator.is_main_process
+
+
+def _check_resumable(settings: TrainSettings, ckpt: Path, config, songs: list[str]) -> dict:
+    """Returns the metadata of the checkpoint to resume, or raises when it is another run's."""
+    meta = read_meta(ckpt)
+    if meta["policy"] != settings.policy:
+        raise CheckpointError(f"{settings.out} holds a {meta['policy']!r} run, not {settings.policy!r}; use another --out")
+    same_config = meta["config"] == json.loads(json.dumps(config.to_json()))
+    if not same_config or meta["training_songs"] != songs or meta["seed"] != settings.seed:
+        raise CheckpointError(f"{settings.out} holds a run with other settings (config, songs or seed); use another --out")
+    return meta
+
+
+def _start(settings: TrainSettings) -> _Run:
+    """Returns a run built from the settings, or restored from its checkpoint when one exists."""
     device = pick_device(settings.device)
     accelerator = Accelerator(cpu=device == "cpu")
     rank, world = accelerator.process_index, accelerator.num_processes
-    main = accelerator.is_main_process
     if device != "cpu":
         device = str(accelerator.device)
     try:
@@ -149,153 +189,179 @@ def train(settings: TrainSettings) -> TrainResult:
     songs, episodes, dataset_id = training_episodes(settings)
     out = Path(settings.out)
     ckpt = out / "checkpoint"
-    resume = (ckpt / "training_state.json").exists()
-    if resume:
-        meta = read_meta(ckpt)
-        if meta["policy"] != settings.policy:
-            raise CheckpointError(f"{out} holds a {meta['policy']!r} run, not {settings.policy!r}; use another --out")
-        same_config = meta["config"] == json.loads(json.dumps(config.to_json()))
-        if not same_config or meta["training_songs"] != songs or meta["seed"] != settings.seed:
-            raise CheckpointError(f"{out} holds a run with other settings (config, songs or seed); use another --out")
+    recover(ckpt)  # a kill between the two renames of a save leaves the previous checkpoint whole
+    resume = (ckpt / TRAINING_STATE_JSON).exists()
+    saved = _check_resumable(settings, ckpt, config, songs) if resume else None
     torch.manual_seed(settings.seed + rank)  # per-process noise (diffusion, dropout)
     np.random.seed((settings.seed + rank) % 2**32)
     generator = torch.Generator().manual_seed(settings.seed)  # the same batches on every process
     dataset = open_dataset(settings.root, settings.repo_id)
     store = FrameStore(dataset, Horizons(config.n_obs_steps, config.horizon), episodes, device=device)
-    if resume:
-        obs_norm = Normalizer.from_json(meta["obs_normalizer"])
-        act_norm = Normalizer.from_json(meta["action_normalizer"])
+    if saved:
+        obs_norm = Normalizer.from_json(saved["obs_normalizer"])
+        act_norm = Normalizer.from_json(saved["action_normalizer"])
     else:
         obs_all = torch.cat([store.data["observation.state"], store.data["observation.environment_state"]], -1)
         obs_norm, act_norm = Normalizer.fit(obs_all.cpu()), Normalizer.fit(store.data["action"].cpu())
     policy = make_policy(settings.policy, config, obs_norm, act_norm).to(device)
-    fit_info = {} if resume else policy.fit_data(act_norm(store.data["action"].cpu()), generator)
+    fit_info = {} if saved else policy.fit_data(act_norm(store.data["action"].cpu()), generator)
     opt_class = torch.optim.AdamW if config.optimizer == "adamw" else torch.optim.Adam
     optimizer = opt_class(policy.parameter_groups(), lr=config.lr, betas=config.betas)
     scheduler = get_scheduler(config.lr_scheduler, optimizer, num_warmup_steps=config.lr_warmup_steps,
                               num_training_steps=settings.steps)
-    ema = EMAModel(policy.parameters(), decay=0.9999, min_decay=0.0, use_ema_warmup=True, inv_gamma=1.0,
-                   power=config.ema_power) if config.ema_power > 0 else None
-    step, history = 0, []
-    if resume:
-        tensors = load_file(str(ckpt / "training_state.safetensors"))
-        state = json.loads((ckpt / "training_state.json").read_text())
-        policy.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
-        load_optimizer(optimizer, tensors, "optim", state["optimizer"]["param_groups"])
-        scheduler.load_state_dict(state["scheduler"])
-        if ema is not None:
-            ema.load_state_dict({**state["ema"], "shadow_params": [tensors[f"ema.{i}"] for i in range(state["ema_count"])]})
-        torch.set_rng_state(tensors["rng.torch"])
-        generator.set_state(tensors["rng.generator"])
-        step, history = state["step"], state["history"]
-        fit_info = state.get("fit_info", {})
-    resumed_from = step
-    extra = {"dataset": dataset_id, "dataset_root": str(dataset.root), "training_songs": songs,
-             "episodes": len(episodes), "frames": len(store), "min_f1": settings.min_f1, "seed": settings.seed}
+    ema = make_ema(policy.parameters(), config.ema_power) if config.ema_power > 0 else None
+    meta = {"dataset": dataset_id, "dataset_root": str(dataset.root), "training_songs": songs,
+            "episodes": len(episodes), "frames": len(store), "min_f1": settings.min_f1, "seed": settings.seed}
+    run = _Run(settings, config, policy, optimizer, scheduler, ema, generator, store, accelerator, device, mixed,
+               out, meta, fit_info)
+    if saved:
+        _restore(run)
+    return run
 
-    def save() -> None:
-        acting = state_tensors(policy)
-        if ema is not None:  # the EMA weights act; the raw ones keep training
-            shadow = dict(zip([n for n, _ in policy.named_parameters()], ema.shadow_params))
-            acting.update({n: p.detach().contiguous().clone() for n, p in shadow.items()})
-        tensors = {f"model.{k}": v for k, v in state_tensors(policy).items()}
-        opt_tensors, param_groups = optimizer_tensors(optimizer, "optim")
-        opt_meta = {"param_groups": param_groups}
-        tensors.update(opt_tensors)
-        ema_meta = {}
-        if ema is not None:
-            ema_state = ema.state_dict()
-            for i, p in enumerate(ema_state.pop("shadow_params")):
-                tensors[f"ema.{i}"] = p.detach().contiguous().clone()
-            ema_meta = ema_state
-        tensors["rng.torch"] = torch.get_rng_state()
-        tensors["rng.generator"] = generator.get_state()
-        write_atomically(ckpt, {
-            "model.safetensors": {k: v.cpu() for k, v in acting.items()},
-            "policy.json": policy_meta(policy, step=step, **extra),
-            "training_state.safetensors": {k: v.detach().cpu().contiguous() for k, v in tensors.items()},
-            "training_state.json": {"step": step, "history": history, "optimizer": opt_meta,
-                                    "scheduler": scheduler.state_dict(), "ema": ema_meta,
-                                    "ema_count": len(ema.shadow_params) if ema is not None else 0,
-                                    "fit_info": fit_info, "settings": {**asdict(settings), "out": str(out),
-                                                                       "root": str(settings.root)}},
-        })
-        (out / "history.json").write_text(json.dumps(history, indent=1))
 
-    def evaluate_now() -> dict:
-        from rp1m_bench.evaluation import evaluate, mean_metrics
-        from rp1m_bench.music.splits import split_songs
+def _restore(run: _Run) -> None:
+    """Loads the raw weights, optimiser, schedule, EMA, RNGs, step and history of the checkpoint."""
+    tensors = load_file(str(run.checkpoint / TRAINING_STATE))
+    state = json.loads((run.checkpoint / TRAINING_STATE_JSON).read_text())
+    run.policy.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+    load_optimizer(run.optimizer, tensors, "optim", state["optimizer"]["param_groups"])
+    run.scheduler.load_state_dict(state["scheduler"])
+    if run.ema is not None:
+        run.ema.load_state_dict({**state["ema"], "shadow_params": [tensors[f"ema.{i}"] for i in range(state["ema_count"])]})
+    torch.set_rng_state(tensors["rng.torch"])
+    run.generator.set_state(tensors["rng.generator"])
+    run.step, run.history = state["step"], state["history"]
+    run.fit_info = state.get("fit_info", {})
 
-        save()
-        ids = split_songs("id")[: settings.eval_songs]
-        results = evaluate(f"policy:{ckpt}", ids, seed=settings.seed, workers=settings.eval_workers, progress=False)
-        scores = mean_metrics(results)
-        return {"step": step, "eval_f1": scores.get("f1"), "eval_onset_f1": scores.get("onset_f1"),
-                "eval_songs": len(ids), "eval_errors": [r.error for r in results if r.error]}
 
-    out.mkdir(parents=True, exist_ok=True)
-    run = _wandb(settings, out, {"policy": settings.policy, **config.to_json(), **extra}) if main else None
-    bar = None
-    loss_fn = accelerator.prepare(_Loss(policy)) if world > 1 else _Loss(policy)
-    if settings.progress and main:
-        from tqdm import tqdm
+def _save(run: _Run) -> None:
+    """Writes the checkpoint (`save_policy`: the acting weights, EMA ones when there is an EMA,
+    and the training state beside them) and history.json."""
+    policy, ema = run.policy, run.ema
+    acting = state_tensors(policy)
+    if ema is not None:  # the EMA weights act; the raw ones keep training
+        shadow = dict(zip([n for n, _ in policy.named_parameters()], ema.shadow_params))
+        acting.update({n: p.detach().contiguous().clone() for n, p in shadow.items()})
+    tensors = {f"model.{k}": v for k, v in state_tensors(policy).items()}
+    opt_tensors, param_groups = optimizer_tensors(run.optimizer, "optim")
+    tensors.update(opt_tensors)
+    ema_meta = {}
+    if ema is not None:
+        ema_state = ema.state_dict()
+        for i, p in enumerate(ema_state.pop("shadow_params")):
+            tensors[f"ema.{i}"] = p.detach().contiguous().clone()
+        ema_meta = ema_state
+    tensors["rng.torch"] = torch.get_rng_state()
+    tensors["rng.generator"] = run.generator.get_state()
+    settings = run.settings
+    state = {"step": run.step, "history": run.history, "optimizer": {"param_groups": param_groups},
+             "scheduler": run.scheduler.state_dict(), "ema": ema_meta,
+             "ema_count": len(ema.shadow_params) if ema is not None else 0, "fit_info": run.fit_info,
+             "settings": {**asdict(settings), "out": str(run.out), "root": str(settings.root)}}
+    save_policy(run.checkpoint, policy, weights={k: v.cpu() for k, v in acting.items()},
+                files={TRAINING_STATE: {k: v.detach().cpu().contiguous() for k, v in tensors.items()},
+                       TRAINING_STATE_JSON: state},
+                step=run.step, **run.meta)
+    (run.out / "history.json").write_text(json.dumps(run.history, indent=1))
 
-        bar = tqdm(total=settings.steps, initial=step, desc=f"train {settings.policy} on {settings.songs} songs",
-                   unit="step", smoothing=0.05)
-    policy.train()
-    started, first = time.perf_counter(), step
+
+def _evaluate(run: _Run) -> dict:
+    """Saves, then scores the checkpoint on the first `eval_songs` in-distribution songs."""
+    _save(run)
+    settings = run.settings
+    ids = split_songs("id")[: settings.eval_songs]
+    results = evaluate(f"policy:{run.checkpoint}", ids, seed=settings.seed, workers=settings.eval_workers,
+                       progress=False)
+    scores = mean_metrics(results)
+    return {"step": run.step, "eval_f1": scores.get("f1"), "eval_onset_f1": scores.get("onset_f1"),
+            "eval_songs": len(ids), "eval_errors": [r.error for r in results if r.error]}
+
+
+def _update(run: _Run, loss_fn) -> dict[str, float]:
+    """Takes one optimiser step on this process's share of a global batch; returns its logs."""
+    config, world, rank = run.config, run.accelerator.num_processes, run.accelerator.process_index
+    index = torch.randint(0, len(run.store), (config.batch_size,), generator=run.generator)[rank::world].to(run.device)
+    obs, actions = run.policy.training_batch(run.store.batch(index))
+    with precision.autocast(run.mixed, run.device):
+        loss, logs = loss_fn(obs, actions)
+    run.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    if config.grad_clip_norm > 0:
+        torch.nn.utils.clip_grad_norm_(run.policy.parameters(), config.grad_clip_norm)
+    run.optimizer.step()
+    run.scheduler.step()
+    if run.ema is not None:
+        run.ema.step(run.policy.parameters())
+    run.step += 1
+    return {"loss": float(loss.detach()), **logs}
+
+
+def _log_entry(run: _Run, running: dict[str, float], n: int) -> dict:
+    """Returns the history entry of the last n steps' summed logs (averaged over processes)."""
+    if run.accelerator.num_processes > 1:
+        values = run.accelerator.reduce(torch.tensor(list(running.values()), device=run.device), "mean")
+        running = dict(zip(running, values.tolist()))
+    return {"step": run.step, **{k: v / n for k, v in running.items()}, "lr": run.scheduler.get_last_lr()[0]}
+
+
+def _progress(run: _Run):
+    if not (run.settings.progress and run.main):
+        return None
+    from tqdm import tqdm
+
+    settings = run.settings
+    return tqdm(total=settings.steps, initial=run.step, desc=f"train {settings.policy} on {settings.songs} songs",
+                unit="step", smoothing=0.05)
+
+
+def train(settings: TrainSettings) -> TrainResult:
+    """Trains (or resumes) a policy on the RP1M dataset; returns where it went and its history."""
+    run = _start(settings)
+    resumed_from = run.step
+    run.out.mkdir(parents=True, exist_ok=True)
+    wandb_run = _wandb(settings, run.out, {"policy": settings.policy, **run.config.to_json(), **run.meta}) if run.main else None
+    world = run.accelerator.num_processes
+    loss_fn = run.accelerator.prepare(_Loss(run.policy)) if world > 1 else _Loss(run.policy)
+    bar = _progress(run)
+    run.policy.train()
+    started, first = time.perf_counter(), run.step
     running: dict[str, float] = {}
-    while step < settings.steps:
-        index = torch.randint(0, len(store), (config.batch_size,), generator=generator)[rank::world].to(device)
-        obs, actions = policy.training_batch(store.batch(index))
-        with precision.autocast(mixed, device):
-            loss, logs = loss_fn(obs, actions)
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        if config.grad_clip_norm > 0:
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip_norm)
-        optimizer.step()
-        scheduler.step()
-        if ema is not None:
-            ema.step(policy.parameters())
-        step += 1
-        for k, v in {"loss": float(loss.detach()), **logs}.items():
+    while run.step < settings.steps:
+        for k, v in _update(run, loss_fn).items():
             running[k] = running.get(k, 0.0) + v
+        step = run.step
         if bar is not None:
             bar.update(1)
         if step % settings.log_every == 0 or step == settings.steps:
-            n = settings.log_every if step % settings.log_every == 0 else step % settings.log_every
-            if world > 1:  # the mean over processes
-                values = accelerator.reduce(torch.tensor(list(running.values()), device=device), "mean")
-                running = dict(zip(running, values.tolist()))
-            entry = {"step": step, **{k: v / n for k, v in running.items()}, "lr": scheduler.get_last_lr()[0]}
+            entry = _log_entry(run, running, settings.log_every if step % settings.log_every == 0 else step % settings.log_every)
             running.clear()
-            history.append(entry)
+            run.history.append(entry)
             if bar is not None:
                 bar.set_postfix(loss=f"{entry['loss']:.4f}")
-            if run is not None:
-                run.log(entry, step=step)
+            if wandb_run is not None:
+                wandb_run.log(entry, step=step)
         if settings.eval_every and step % settings.eval_every == 0 and step < settings.steps:
-            if main:
-                policy.eval()
-                history.append(evaluate_now())
-                policy.train()
-                if run is not None:
-                    run.log(history[-1], step=step)
-            accelerator.wait_for_everyone()
+            if run.main:
+                run.policy.eval()
+                run.history.append(_evaluate(run))
+                run.policy.train()
+                if wandb_run is not None:
+                    wandb_run.log(run.history[-1], step=step)
+            run.accelerator.wait_for_everyone()
         elif step % settings.save_every == 0:
-            if main:
-                save()
-            accelerator.wait_for_everyone()
-    rate = (step - first) * config.batch_size / max(time.perf_counter() - started, 1e-9)
+            if run.main:
+                _save(run)
+            run.accelerator.wait_for_everyone()
+    rate = (run.step - first) * run.config.batch_size / max(time.perf_counter() - started, 1e-9)
     if bar is not None:
         bar.close()
-    policy.eval()
-    if main:
-        if settings.eval_songs > 0 and not (history and history[-1].get("step") == step and "eval_f1" in history[-1]):
-            history.append(evaluate_now())
-        save()
-    accelerator.wait_for_everyone()
-    if run is not None:
-        run.finish()
-    return TrainResult(out, step, history, rate, resumed_from, main)
+    run.policy.eval()
+    if run.main:
+        last = run.history[-1] if run.history else {}
+        if settings.eval_songs > 0 and not (last.get("step") == run.step and "eval_f1" in last):
+            run.history.append(_evaluate(run))
+        _save(run)
+    run.accelerator.wait_for_everyone()
+    if wandb_run is not None:
+        wandb_run.finish()
+    return TrainResult(run.out, run.step, run.history, rate, resumed_from, run.main)

@@ -1,10 +1,12 @@
 """lerobot configs of RP1M's policies: one `PreTrainedConfig` per policy, registered by type name.
 
-Defaults are the project's `configs/policies/<name>.yaml` values (tests/test_lerobot_plugin.py
-checks that they agree). Field names follow lerobot's conventions for what lerobot itself consumes
-(`optimizer_*`, `scheduler_*`) and the project's names for everything else. `project_config()`
-turns a config into the project's own dataclass (`policies.REGISTRY[name][0]`), which also
-validates the horizons.
+The classes are generated from the project's registry (`policies.REGISTRY`), not declared here: for
+each policy, every field of its config dataclass (less `batch_size`), with its value in
+`configs/policies/<name>.yaml` as the default. Field names follow lerobot's conventions for what
+lerobot itself consumes (`optimizer_*`, `scheduler_*`) and the project's names for everything else.
+`project_config()` turns a config into the project's own dataclass, which also validates the
+horizons. Type `rp1m_bc_mlp` is class `Rp1mBcMlpConfig` (lerobot finds `Rp1mBcMlpPolicy` in
+`modeling_rp1m` by that name), and likewise for `bet`, `dp-u`, `dp-t`.
 
 What is not here: `batch_size` (lerobot-train's top-level `--batch_size`; the project trains with
 1024, BeT with 512) and the training steps (`--steps`).
@@ -19,7 +21,10 @@ overrides, which address them by name, apply).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import sys
+import typing
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -28,6 +33,8 @@ from lerobot.configs.types import FeatureType, NormalizationMode
 from lerobot.optim.optimizers import AdamConfig, AdamWConfig
 from lerobot.optim.schedulers import DiffuserSchedulerConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
+
+from policies import get_policy, make_config
 
 # plugin field -> project PolicyConfig field, where the names differ
 _RENAMED = {
@@ -45,25 +52,13 @@ _NOT_IN_POLICY_CONFIG = {"batch_size"}
 
 @dataclass
 class Rp1mConfig(PreTrainedConfig):
-    """What all four share: horizons, optimizer, LR schedule, EMA. Not registered itself."""
+    """What all four share: the mapping to the project's config and what lerobot asks of a config.
+    Not registered itself; the fields come from the project's config classes (`_generate`)."""
 
     project_policy: ClassVar[str] = ""  # the name in the project's `policies.REGISTRY`
 
-    n_obs_steps: int = 1  # observations in, ending now
-    horizon: int = 1  # actions predicted, starting at the first observation step
-    n_action_steps: int = 1  # of those, executed before predicting again
-
-    optimizer_name: str = "adam"  # adam | adamw
-    optimizer_lr: float = 1e-4
-    optimizer_betas: tuple[float, float] = (0.9, 0.999)
+    # lerobot's Adam/AdamW preset reads it; the project's optimisers use torch's default
     optimizer_eps: float = 1e-8
-    optimizer_weight_decay: float = 0.0
-    optimizer_grad_clip_norm: float = 0.0  # 0: no clipping (the project's default)
-    scheduler_name: str = "constant"  # any name diffusers.optimization.get_scheduler knows
-    scheduler_warmup_steps: int = 0
-    # > 0: keep an EMA of the weights (diffusers EMAModel's warmup schedule, Diffusion Policy's 0.75);
-    # the EMA weights act (select_action / predict_action_chunk), the raw ones train.
-    ema_power: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -75,16 +70,16 @@ class Rp1mConfig(PreTrainedConfig):
     # -- the project's config ---------------------------------------------------------------
 
     def project_config(self):
-        """Returns the project's config dataclass for these values."""
-        from policies import get_policy
-
+        """Returns the project's config dataclass for these values (batch_size, which lerobot-train
+        owns, from the project's YAML)."""
         config_class, _ = get_policy(self.project_policy)
         ours = {f.name for f in dataclasses.fields(self)}
+        yaml_values = make_config(self.project_policy)
         values = {}
         for f in dataclasses.fields(config_class):
             if f.name in _NOT_IN_POLICY_CONFIG:
-                continue
-            if f.name in ours:
+                values[f.name] = getattr(yaml_values, f.name)
+            elif f.name in ours:
                 values[f.name] = getattr(self, f.name)
         for mine, theirs in _RENAMED.items():
             values[theirs] = getattr(self, mine)
@@ -153,99 +148,34 @@ class Rp1mConfig(PreTrainedConfig):
             raise ValueError(f"{self.type} needs output feature {ACTION!r}; got {sorted(outputs)}")
 
 
-@PreTrainedConfig.register_subclass("rp1m_bc_mlp")
-@dataclass
-class Rp1mBcMlpConfig(Rp1mConfig):
-    """BC-MLP (RP1M, CoRL 2024): 3×512 MLP with LayerNorm and ELU, MSE on actions."""
-
-    project_policy: ClassVar[str] = "bc-mlp"
-
-    hidden_dims: list[int] = field(default_factory=lambda: [512, 512, 512])
+_PLUGIN_NAME = {project: plugin for plugin, project in _RENAMED.items()}
 
 
-@PreTrainedConfig.register_subclass("rp1m_bet")
-@dataclass
-class Rp1mBetConfig(Rp1mConfig):
-    """BeT (Shafiullah et al. 2022): k-means action bins + a minGPT over the observation window.
-
-    The bins are fitted (k-means on the dataset's normalized actions, read from the dataset's
-    parquet files) when the policy is built from a dataset for fresh training.
-    """
-
-    project_policy: ClassVar[str] = "bet"
-
-    n_obs_steps: int = 5
-    horizon: int = 5
-    n_action_steps: int = 1
-    n_bins: int = 64
-    n_layer: int = 8
-    n_head: int = 8
-    n_embd: int = 120
-    dropout: float = 0.1
-    focal_gamma: float = 2.0
-    offset_loss_scale: float = 1.0
-    kmeans_samples: int = 100_000
-    kmeans_iters: int = 50
-    kmeans_seed: int = 0  # the k-means subsample and initialisation
-    temperature: float = 1.0
-
-    optimizer_name: str = "adamw"
-    optimizer_lr: float = 1e-4
-    optimizer_betas: tuple[float, float] = (0.9, 0.95)
-    optimizer_weight_decay: float = 0.1
+def _generate(project_policy: str) -> type[Rp1mConfig]:
+    """Returns the registered lerobot config class of one project policy (see the module docstring)."""
+    config_class, policy_class = get_policy(project_policy)
+    values = make_config(project_policy)  # the YAML's values
+    hints = typing.get_type_hints(config_class)
+    fields = []
+    for f in dataclasses.fields(config_class):
+        if f.name in _NOT_IN_POLICY_CONFIG:
+            continue
+        value = getattr(values, f.name)
+        default = (field(default_factory=lambda v=value: copy.deepcopy(v)) if isinstance(value, (list, dict))
+                   else field(default=value))
+        fields.append((_PLUGIN_NAME.get(f.name, f.name), hints[f.name], default))
+    words = project_policy.replace("-", "_").split("_")
+    name = "Rp1m" + "".join(w.capitalize() for w in words) + "Config"
+    cls = dataclasses.make_dataclass(
+        name, fields, bases=(Rp1mConfig,),
+        namespace={"project_policy": project_policy, "__doc__": (policy_class.__doc__ or sys.modules[
+            policy_class.__module__].__doc__ or "").strip().splitlines()[0], "__module__": __name__},
+    )
+    cls.__module__ = __name__
+    return PreTrainedConfig.register_subclass("rp1m_" + "_".join(words))(cls)
 
 
-@dataclass
-class _Rp1mDiffusionConfig(Rp1mConfig):
-    """Diffusion Policy (Chi et al. 2023): what DP-U and DP-T share."""
-
-    n_obs_steps: int = 1
-    horizon: int = 4
-    n_action_steps: int = 4
-    num_train_timesteps: int = 100
-    beta_schedule: str = "squaredcos_cap_v2"
-    prediction_type: str = "epsilon"
-    clip_sample: bool = True
-    inference: str = "ddpm"  # ddpm: all training steps; ddim: `inference_steps` of them (the fast mode)
-    inference_steps: int = 100
-    ema_power: float = 0.75
-
-    optimizer_name: str = "adamw"
-    scheduler_name: str = "cosine"
-
-
-@PreTrainedConfig.register_subclass("rp1m_dp_u")
-@dataclass
-class Rp1mDpUConfig(_Rp1mDiffusionConfig):
-    """DP-U: Diffusion Policy with a 1-D conditional U-Net noise network."""
-
-    project_policy: ClassVar[str] = "dp-u"
-
-    down_dims: list[int] = field(default_factory=lambda: [256, 512, 1024])
-    diffusion_step_embed_dim: int = 256
-    kernel_size: int = 5
-    n_groups: int = 8
-
-    optimizer_lr: float = 1e-4
-    optimizer_betas: tuple[float, float] = (0.95, 0.999)
-    optimizer_weight_decay: float = 1e-6
-    scheduler_warmup_steps: int = 500
-
-
-@PreTrainedConfig.register_subclass("rp1m_dp_t")
-@dataclass
-class Rp1mDpTConfig(_Rp1mDiffusionConfig):
-    """DP-T: Diffusion Policy with a transformer noise network."""
-
-    project_policy: ClassVar[str] = "dp-t"
-
-    n_layer: int = 8
-    n_head: int = 4
-    n_emb: int = 156
-    p_drop_emb: float = 0.0
-    p_drop_attn: float = 0.3
-
-    optimizer_lr: float = 1e-3
-    optimizer_betas: tuple[float, float] = (0.9, 0.95)
-    optimizer_weight_decay: float = 1e-4
-    scheduler_warmup_steps: int = 1000
+Rp1mBcMlpConfig = _generate("bc-mlp")
+Rp1mBetConfig = _generate("bet")
+Rp1mDpUConfig = _generate("dp-u")
+Rp1mDpTConfig = _generate("dp-t")

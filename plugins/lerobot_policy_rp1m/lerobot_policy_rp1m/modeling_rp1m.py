@@ -8,9 +8,10 @@ so training computes exactly the project's `compute_loss`); the wrapper adds wha
 - normalization inside the policy: the project's min–max normalizers, built from the dataset
   stats' min/max when the policy is built for training and saved with the weights (lerobot's
   processors only rename, batch and move data; see configuration_rp1m).
-- `update()`: lerobot-train calls it after each optimizer step; with `ema_power > 0` it steps an
-  EMA of the weights (diffusers' EMAModel schedule: decay 0.9999, warmup power `ema_power`, as the
-  project's trainer does). The EMA copy (`ema_model`) is saved with the weights and acts.
+- `update()`: lerobot-train calls it after each optimizer step; with `ema_power > 0` it steps the
+  project's EMA (`policies.base.make_ema`: diffusers' EMAModel, as the project's trainer) whose
+  shadow weights are the parameters of a copy of the model (`ema_model`), so that they are saved
+  with the weights, and act.
 - `select_action(batch)`: keeps the last `n_obs_steps` observations (the first one repeated at an
   episode's start) and a queue of the `n_action_steps` actions of the last predicted chunk.
 - BeT's k-means bins: fitted on the dataset's normalized actions when the policy is built from a
@@ -36,10 +37,9 @@ from lerobot_policy_rp1m.configuration_rp1m import (
     Rp1mDpTConfig,
     Rp1mDpUConfig,
 )
+from policies.base import make_ema
 
 logger = logging.getLogger(__name__)
-
-EMA_MAX_DECAY = 0.9999  # diffusers EMAModel(decay=0.9999, min_decay=0, use_ema_warmup=True, inv_gamma=1)
 
 
 def _stat(stats: dict, key: str, name: str) -> Tensor:
@@ -90,10 +90,12 @@ class Rp1mPolicy(PreTrainedPolicy):
         self.fit_info: dict = {}
         if dataset_meta is not None and not config.pretrained_path:
             self.fit_info = self._fit_data(dataset_meta)
-        self.ema_model = None
+        self.ema_model, self._ema = None, None
         if config.ema_power > 0:
             self.ema_model = copy.deepcopy(self.model).requires_grad_(False)
-            self.register_buffer("ema_step", torch.zeros((), dtype=torch.long))
+            self.register_buffer("ema_step", torch.zeros((), dtype=torch.long))  # saved with the weights
+            self._ema = make_ema(self.model.parameters(), config.ema_power)
+            self._ema.shadow_params = list(self.ema_model.parameters())  # steps update ema_model in place
         self.reset()
 
     def _fit_data(self, dataset_meta) -> dict:
@@ -139,16 +141,11 @@ class Rp1mPolicy(PreTrainedPolicy):
     @torch.no_grad()
     def update(self) -> None:
         """One EMA step (lerobot-train calls this after each optimizer step); a no-op without EMA."""
-        if self.ema_model is None:
+        if self._ema is None:
             return
+        self._ema.optimization_step = int(self.ema_step)  # resumed runs continue the schedule
+        self._ema.step(self.model.parameters())
         self.ema_step += 1
-        step = int(self.ema_step) - 1  # diffusers EMAModel.get_decay
-        decay = 0.0 if step <= 0 else min(1 - (1 + step) ** -self.config.ema_power, EMA_MAX_DECAY)
-        for shadow, param in zip(self.ema_model.parameters(), self.model.parameters(), strict=True):
-            if param.requires_grad:
-                shadow.sub_((1 - decay) * (shadow - param))
-            else:
-                shadow.copy_(param)
         for shadow, buffer in zip(self.ema_model.buffers(), self.model.buffers(), strict=True):
             shadow.copy_(buffer)
 

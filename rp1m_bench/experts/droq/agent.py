@@ -6,7 +6,7 @@ import copy
 import os
 import shutil
 import warnings
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -15,49 +15,47 @@ from torch.nn import functional as F
 
 from rp1m_bench import precision
 from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
-from rp1m_bench.experts.droq.networks import Actor, EnsembleInput, QEnsemble
+from rp1m_bench.config import configs_dir, load_locked, locked
+from rp1m_bench.experts.droq.networks import GaussianActor, QEnsemble
 
 
-@dataclass
+@dataclass(kw_only=True)
 class DroQConfig:
-    """Hyperparameters; configs/droq.yaml holds RP1M's values. Unknown keys are errors."""
+    """Hyperparameters, all from configs/droq.yaml (RP1M's values); unknown or missing keys are errors."""
 
-    hidden_dims: list[int] = field(default_factory=lambda: [256, 256, 256])
-    activation: str = "gelu"
-    critic_dropout: float = 0.01
-    critic_layer_norm: bool = True
-    num_critics: int = 2
-    discount: float = 0.88
-    actor_lr: float = 3e-4
-    critic_lr: float = 3e-4
-    temperature_lr: float = 3e-4
-    init_temperature: float = 1.0
-    target_entropy_scale: float = 0.5
-    batch_size: int = 256
-    buffer_size: int = 1_000_000
-    warmup_steps: int = 5000
-    update_interval: int = 2
-    tau: float = 0.05
-    precision: str = "auto"  # "bf16" matmuls (autocast) where the CPU has AMX, else "fp32"
-    compile: bool = True  # torch.compile the losses (Inductor; eager where it cannot compile)
+    hidden_dims: list[int]
+    activation: str
+    critic_dropout: float
+    critic_layer_norm: bool
+    num_critics: int
+    discount: float
+    actor_lr: float
+    critic_lr: float
+    temperature_lr: float
+    init_temperature: float
+    target_entropy_scale: float
+    batch_size: int
+    buffer_size: int
+    warmup_steps: int
+    update_interval: int
+    tau: float
+    precision: str  # "bf16" matmuls (autocast) where the CPU has AMX, else "fp32"
+    compile: bool  # torch.compile the losses (Inductor; eager where it cannot compile)
+
+    def __post_init__(self) -> None:
+        if self.activation != "gelu":
+            raise ValueError("only activation: gelu is implemented")
+        precision.resolve(self.precision)  # rejects unknown values
 
     @classmethod
     def load(cls, path: Path | None = None, overrides: dict | None = None) -> "DroQConfig":
         """Returns the config in `path` (default configs/droq.yaml) with `overrides` applied."""
-        import yaml
+        return load_locked(cls, Path(path or configs_dir() / "droq.yaml"), "DroQ config", overrides)
 
-        from rp1m_bench.music.splits import configs_dir
-
-        data = yaml.safe_load(Path(path or configs_dir() / "droq.yaml").read_text()) or {}
-        data.update(overrides or {})
-        known = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(data) - set(known))
-        if unknown:
-            raise ValueError(f"unknown DroQ config keys {unknown}; known: {sorted(known)}")
-        if data.get("activation", "gelu") != "gelu":
-            raise ValueError("only activation: gelu is implemented")
-        precision.resolve(data.get("precision", "auto"))  # rejects unknown values
-        return cls(**data)
+    @classmethod
+    def from_dict(cls, data: dict) -> "DroQConfig":
+        """Returns the config a checkpoint saved (`to_json`)."""
+        return locked(cls, data, "DroQ config")
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -69,7 +67,7 @@ class DroQ:
     def __init__(self, obs_dim: int, act_dim: int, config: DroQConfig, seed: int = 0) -> None:
         torch.manual_seed(seed)
         c = self.config = config
-        self.actor = Actor(obs_dim, act_dim, c.hidden_dims)
+        self.actor = GaussianActor(obs_dim, act_dim, c.hidden_dims)
         self.critic = QEnsemble(obs_dim, act_dim, c.hidden_dims, c.num_critics, c.critic_dropout, c.critic_layer_norm)
         self.target_critic = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.tensor(float(np.log(c.init_temperature)), requires_grad=True)
@@ -195,39 +193,13 @@ class DroQ:
         return out
 
     def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
-        """Restores what `tensors` returned (also from checkpoints in the older critic layouts)."""
-        tensors = self._upgrade(tensors)
+        """Restores what `tensors` returned."""
         for prefix, module in self._modules().items():
             module.load_state_dict({k[len(prefix) + 1 :]: v for k, v in tensors.items() if k.startswith(prefix + ".")})
         with torch.no_grad():
             self.log_alpha.copy_(tensors["log_alpha"][0])
         for name, opt in self._optimizers().items():
             load_optimizer(opt, tensors, name)
-
-    def _upgrade(self, tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """Converts the critics' first layer of older checkpoints: one (n, obs + act, h) weight
-        (before `action_in`), then per-member (n, obs, h) (before `EnsembleInput`)."""
-        names = [name for name, _ in self.critic.named_parameters()]
-        pid = {name: i for i, name in enumerate(names)}
-        tensors = dict(tensors)
-        if "critic.action_in" not in tensors:
-            obs_dim = self.critic.layers[0].weight.shape[0]
-            for net in ("critic", "target_critic"):
-                w = tensors[f"{net}.layers.0.weight"]
-                tensors[f"{net}.layers.0.weight"], tensors[f"{net}.action_in"] = w[:, :obs_dim], w[:, obs_dim:]
-            old_names = [n for n in names if n != "action_in"]  # the parameter order without it
-            moments = {k: tensors.pop(k) for k in [k for k in tensors if k.startswith("critic_opt.")]}
-            for key, value in moments.items():
-                _, i, stat = key.split(".", 2)
-                name = old_names[int(i)]
-                if name == "layers.0.weight" and stat != "step":
-                    value, tensors[f"critic_opt.{pid['action_in']}.{stat}"] = value[:, :obs_dim], value[:, obs_dim:]
-                elif name == "layers.0.weight":
-                    tensors[f"critic_opt.{pid['action_in']}.{stat}"] = value
-                tensors[f"critic_opt.{pid[name]}.{stat}"] = value
-        keys = {f"{net}.layers.0.{k}" for net in ("critic", "target_critic") for k in ("weight", "bias")}
-        keys |= {f"critic_opt.{pid[f'layers.0.{k}']}.{m}" for k in ("weight", "bias") for m in ("exp_avg", "exp_avg_sq")}
-        return {k: EnsembleInput.upgrade(v).contiguous() if k in keys else v for k, v in tensors.items()}
 
     def _modules(self) -> dict[str, torch.nn.Module]:
         return {"actor": self.actor, "critic": self.critic, "target_critic": self.target_critic}

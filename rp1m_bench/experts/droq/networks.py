@@ -60,16 +60,6 @@ class EnsembleInput(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.addmm(self.bias, x, self.weight).view(x.shape[0], self.n, self.fan_out).transpose(0, 1)
 
-    @staticmethod
-    def upgrade(tensor: torch.Tensor) -> torch.Tensor:
-        """Returns a weight or bias (or its optimiser moment) saved in the older per-member layout,
-        (n, in, out) / (n, 1, out), in this layer's (in, n·out) / (n·out)."""
-        if tensor.ndim == 3 and tensor.shape[1] == 1:
-            return tensor.reshape(-1)
-        if tensor.ndim == 3:
-            return tensor.permute(1, 0, 2).reshape(tensor.shape[1], -1)
-        return tensor
-
 
 class QEnsemble(nn.Module):
     """Q(s, a) for every member: Linear → Dropout → LayerNorm → GELU per hidden layer (DroQ).
@@ -120,7 +110,7 @@ class QEnsemble(nn.Module):
         return self.head(x).float().squeeze(-1)
 
 
-class Actor(nn.Module):
+class GaussianActor(nn.Module):
     """A tanh-squashed Gaussian policy over actions in [-1, 1]."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: list[int]) -> None:

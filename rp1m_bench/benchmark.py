@@ -16,56 +16,63 @@ from pathlib import Path
 
 import numpy as np
 
+from policies import REGISTRY
+from rp1m_bench.actors import FLOORS
+from rp1m_bench.config import locked, read_yaml
+from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
+from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
+from rp1m_bench.evaluation.submission import make_submission
+from rp1m_bench.music.splits import split_songs, subsets
+from rp1m_bench.render.figures import plot_f1_vs_songs
+from rp1m_bench.train import TrainSettings, train
+
 PAPER = {  # RP1M (CoRL 2024), Table 2: in-distribution at 12 songs, OOD at 150 songs
     ("bc-mlp", 12, "id"): 0.529, ("bet", 12, "id"): 0.062, ("dp-u", 12, "id"): 0.539, ("dp-t", 12, "id"): 0.357,
     ("bc-mlp", 150, "ood"): 0.187, ("bet", 150, "ood"): 0.125, ("dp-u", 150, "ood"): 0.256, ("dp-t", 150, "ood"): 0.316,
 }
-FLOORS = ("none", "random")
-SPLIT_KEYS = {"id": "in_distribution", "ood": "out_of_distribution"}
+SPLIT_KEYS = {split: key for key, split in SPLITS.items()}  # "id" -> "in_distribution", ...
 
 
-_BUDGET_CHECKS = {
-    "steps": lambda v: isinstance(v, int) and v > 0,
-    "batch_size": lambda v: v is None or (isinstance(v, int) and v > 0),
-    "seeds": lambda v: isinstance(v, list) and v and all(isinstance(x, int) for x in v),
-    "overrides": lambda v: isinstance(v, dict),
-}
-BUDGET_KEYS = tuple(_BUDGET_CHECKS)
-
-
-def load_budgets(path: Path) -> dict[str, dict]:
-    """Reads per-policy training budgets (YAML: policy -> steps, batch_size, seeds, overrides)."""
-    import yaml
-
-    from policies import REGISTRY
-    from rp1m_bench.errors import Rp1mError
-
-    try:
-        data = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise Rp1mError(f"{path}: cannot read the budgets file: {exc}") from None
-    if not isinstance(data, dict):
-        raise Rp1mError(f"{path}: expected a mapping of policy name -> budget, got {type(data).__name__}")
-    for policy, budget in data.items():
-        if policy not in REGISTRY:
-            raise Rp1mError(f"{path}: unknown policy {policy!r}; known: {sorted(REGISTRY)}")
-        unknown = sorted(set(budget or {}) - set(BUDGET_KEYS))
-        if unknown:
-            raise Rp1mError(f"{path}: {policy}: unknown budget keys {unknown}; known: {list(BUDGET_KEYS)}")
-        budget = budget or {}
-        for key, ok in _BUDGET_CHECKS.items():
-            if key in budget and not ok(budget[key]):
-                raise Rp1mError(f"{path}: {policy}: bad {key} {budget[key]!r} (steps and batch_size: positive "
-                                "integers, seeds: a list of integers, overrides: a mapping)")
-    return {policy: dict(budget or {}) for policy, budget in data.items()}
+def _positive(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v > 0
 
 
 @dataclass
 class Budget:
-    steps: int
-    batch_size: int | None
-    seeds: list[int]
-    overrides: dict
+    """One policy's training budget in a budgets file; None: the benchmark run's own setting."""
+
+    steps: int | None = None
+    batch_size: int | None = None
+    seeds: list[int] | None = None
+    overrides: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        checks = {"steps": self.steps is None or _positive(self.steps),
+                  "batch_size": self.batch_size is None or _positive(self.batch_size),
+                  "seeds": self.seeds is None or (isinstance(self.seeds, list) and bool(self.seeds)
+                                                  and all(isinstance(x, int) for x in self.seeds)),
+                  "overrides": isinstance(self.overrides, dict)}
+        for key, ok in checks.items():
+            if not ok:
+                raise ValueError(f"bad {key} {getattr(self, key)!r} (steps and batch_size: positive integers, "
+                                 "seeds: a list of integers, overrides: a mapping)")
+
+
+def load_budgets(path: Path) -> dict[str, Budget]:
+    """Reads per-policy training budgets (YAML: policy -> steps, batch_size, seeds, overrides)."""
+    data = read_yaml(path) or {}
+    if not isinstance(data, dict):
+        raise Rp1mError(f"{path}: expected a mapping of policy name -> budget, got {type(data).__name__}")
+    budgets = {}
+    for policy, budget in data.items():
+        if policy not in REGISTRY:
+            raise Rp1mError(f"{path}: unknown policy {policy!r}; known: {sorted(REGISTRY)}")
+        try:
+            budgets[policy] = locked(Budget, budget or {}, "budget", coerce=False)
+        except ValueError as exc:
+            raise Rp1mError(f"{path}: {policy}: {exc}") from None
+    return budgets
 
 
 @dataclass
@@ -84,13 +91,13 @@ class GridSettings:
     overrides: dict = field(default_factory=dict)  # config overrides for every policy of this run
     collect: bool = True  # collect the songs the dataset lacks first (the default expert), so one command suffices
     rollouts: int = 2
-    budgets: dict[str, dict] = field(default_factory=dict)  # per policy, over the values above (`load_budgets`)
+    budgets: dict[str, Budget] = field(default_factory=dict)  # per policy, over the values above (`load_budgets`)
 
     def budget(self, policy: str) -> Budget:
         """The steps, batch size, seeds and config overrides one policy trains with."""
-        mine = self.budgets.get(policy, {})
-        return Budget(mine.get("steps", self.steps), mine.get("batch_size", self.batch_size),
-                      list(mine.get("seeds", self.seeds)), {**self.overrides, **mine.get("overrides", {})})
+        mine = self.budgets.get(policy, Budget())
+        return Budget(mine.steps or self.steps, mine.batch_size or self.batch_size,
+                      list(mine.seeds or self.seeds), {**self.overrides, **mine.overrides})
 
     def inference(self, policy: str) -> str | None:
         return self.diffusion_inference if policy.startswith("dp") else None
@@ -104,9 +111,6 @@ def _write(path: Path, data: dict) -> None:
 
 
 def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:
-    from rp1m_bench.evaluation import evaluate, mean_metrics
-    from rp1m_bench.music.splits import split_songs
-
     out = {"policy": actor, "seed": seed, "results": {}}
     for split, key in SPLIT_KEYS.items():
         scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=progress)
@@ -117,9 +121,6 @@ def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = Fal
 
 def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict:
     """Trains and scores one cell (or returns it when it is already done)."""
-    from rp1m_bench.leaderboard.submission import make_submission, score_splits
-    from rp1m_bench.train import TrainSettings, train
-
     path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
     budget = settings.budget(policy)
     want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
@@ -206,8 +207,6 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
 
 def plot(rows: list[dict], path: Path) -> Path:
     """Draws the table as F1 against the number of training songs, with the floors as levels."""
-    from rp1m_bench.leaderboard.render import plot_f1_vs_songs
-
     series, floors = {}, {}
     for r in rows:
         if r["songs"]:
@@ -219,17 +218,10 @@ def plot(rows: list[dict], path: Path) -> Path:
 
 def run_grid(settings: GridSettings) -> dict:
     """Runs (or completes) the grid and writes table.md, table.json and f1_vs_songs.png; returns the table."""
-    from rp1m_bench.dataset import collection_info, episodes_table
-    from rp1m_bench.errors import Rp1mError
-    from rp1m_bench.music.splits import subsets
-
     bad = [n for n in settings.songs if n not in subsets()]
     if bad:
         raise Rp1mError(f"--songs must be nested subset sizes {list(subsets())}, got {bad}")
     if settings.collect:
-        from rp1m_bench.dataset import DatasetMissing, collect, dataset_root
-        from rp1m_bench.music.splits import split_songs
-
         wanted = split_songs("train", max(settings.songs))
         try:
             have = set(episodes_table(dataset_root(settings.root))["song_id"])

@@ -8,7 +8,7 @@ The policy is loaded with lerobot's own machinery: `get_policy_class(<config typ
 and `make_pre_post_processors(config, pretrained_path=...)`, on the CPU. Each step the flat
 1144-dim observation is split into the dataset's two features, `observation.state` (76) and
 `observation.environment_state` (1068), exactly as collection writes them
-(`rp1m_bench.dataset.features.split_observation`), and goes preprocessor → `select_action` →
+(`rp1m_bench.env.split_observation`), and goes preprocessor → `select_action` →
 postprocessor. The policy keeps its own observation window and action queue; `reset` clears them.
 
 Seeding: sampling policies (diffusion) draw from torch's global RNG inside lerobot's
@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.env import split_observation
 from rp1m_bench.errors import ActorError
 
 CONFIG = "config.json"
@@ -174,8 +175,6 @@ class LerobotActor:
 
     def batch(self, observation: np.ndarray) -> dict:
         """Returns the observation as the dataset's two features (unbatched float32 tensors)."""
-        from rp1m_bench.dataset.features import split_observation
-
         state, env_state = split_observation(np.asarray(observation, dtype=np.float32))
         tensors = dict(zip(self._keys, (state, env_state), strict=True))
         return {k: self._torch.from_numpy(np.ascontiguousarray(v)) for k, v in tensors.items() if k in self._inputs}

@@ -13,20 +13,16 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from policies.checkpoint import CheckpointError, checkpoint_folder, load_policy
+from rp1m_bench.env import split_observation
 from rp1m_bench.errors import ActorError
 
 
-def checkpoint_folder(path: str | Path) -> Path:
-    """Returns the checkpoint inside a training run folder, or the folder itself if it is one."""
-    path = Path(path)
-    return path / "checkpoint" if (path / "checkpoint" / "policy.json").exists() else path
-
-
 class PolicyActor:
+    """A policy checkpoint acting one step at a time (see the module docstring)."""
+
     def __init__(self, path: str | Path, inference: str | None = None, steps: int | None = None,
                  device: str = "cpu") -> None:
-        from policies.checkpoint import CheckpointError, load_policy
-
         try:
             self.policy, self.meta = load_policy(checkpoint_folder(path), device=device)
         except CheckpointError as exc:
@@ -46,8 +42,6 @@ class PolicyActor:
         self._generator = torch.Generator(device=self.device).manual_seed(int(seed))
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        from rp1m_bench.dataset.features import split_observation
-
         state, env_state = split_observation(np.asarray(observation, dtype=np.float32))
         obs = np.concatenate([state, env_state])
         if not self._history:

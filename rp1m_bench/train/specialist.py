@@ -16,15 +16,20 @@ import numpy as np
 import torch
 from safetensors.torch import load_file, save_file
 
+from rp1m_bench.actors.specialist import META_FILE, WEIGHTS_FILE, ActionScale, GreedyActor
+from rp1m_bench.atomic import recover
 from rp1m_bench.checkpoint import write_atomically
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation.metrics import rollout_metrics
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
 from rp1m_bench.experts.droq.replay import ReplayBuffer
+from rp1m_bench.parallel import fan_out
+from rp1m_bench.play import rollout
 
 
 @dataclass
-class TrainResult:
+class SpecialistResult:
     song: str
     steps: int
     history: list[dict]
@@ -32,53 +37,9 @@ class TrainResult:
     env_steps_per_second: float
 
 
-class _Scale:
-    """Maps [-1, 1] actions to the env's bounds and back."""
-
-    def __init__(self, env: PianoEnv) -> None:
-        spec = env.action_spec()
-        self.low, self.high = spec.minimum, spec.maximum
-
-    def to_env(self, a: np.ndarray) -> np.ndarray:
-        return self.low + (np.clip(a, -1, 1) + 1) * 0.5 * (self.high - self.low)
-
-
-class GreedyActor:
-    """A DroQ agent's deterministic actor as an evaluation/collection actor."""
-
-    name = "specialist"
-
-    def __init__(self, agent: DroQ) -> None:
-        self.agent = agent
-
-    def reset(self, env, seed: int) -> None:
-        self._scale = _Scale(env)
-
-    def act(self, observation: np.ndarray) -> np.ndarray:
-        return self._scale.to_env(self.agent.act(observation, deterministic=True))
-
-
-class SpecialistActor(GreedyActor):
-    """A trained specialist loaded from the folder `train_specialist` wrote."""
-
-    def __init__(self, path: str | Path) -> None:
-        path = Path(path)
-        meta_path = path / "specialist.json" if path.is_dir() else path.with_suffix(".json")
-        weights = meta_path.with_suffix(".safetensors")
-        if not meta_path.is_file() or not weights.is_file():
-            raise Rp1mError(f"{path}: no specialist.json + specialist.safetensors there; train one first")
-        self.meta = json.loads(meta_path.read_text())
-        agent = DroQ(self.meta["obs_dim"], self.meta["act_dim"], DroQConfig(**self.meta["config"]))
-        agent.actor.load_state_dict(load_file(str(weights)))
-        agent.actor.eval()
-        super().__init__(agent)
-
-
 def _evaluate(env: PianoEnv, agent: DroQ, seed: int) -> dict:
-    from rp1m_bench.evaluation import rollout
-
     episode = rollout(env, GreedyActor(agent), seed)
-    return {**episode.metrics(), "return": float(episode.rewards.sum())}
+    return {**rollout_metrics(episode), "return": float(episode.rewards.sum())}
 
 
 def train_specialist(
@@ -93,7 +54,7 @@ def train_specialist(
     wandb_mode: str = "offline",
     progress: bool = True,
     threads: int | None = None,
-) -> TrainResult:
+) -> SpecialistResult:
     """Trains (or resumes, when `out/checkpoint` exists) a specialist to `steps` env steps.
 
     `threads` caps torch's threads (several specialists on one machine: 1 each).
@@ -104,26 +65,13 @@ def train_specialist(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     env = PianoEnv(song, EnvConfig(fingering_reward=fingering_reward), seed=seed)
-    scale = _Scale(env)
+    scale = ActionScale(env)
     obs_dim, act_dim = env.observation_spec().shape[0], env.action_spec().shape[0]
     agent = DroQ(obs_dim, act_dim, config, seed)
     buffer = ReplayBuffer(min(config.buffer_size, max(steps, 1)), obs_dim, act_dim, seed)
     rng = np.random.default_rng(seed)
-    state = {"step": 0, "episode": 0, "history": []}
     ckpt = out / "checkpoint"
-    old = ckpt.with_name(ckpt.name + ".old")
-    if not ckpt.exists() and (old / "state.json").is_file():  # killed mid-swap: the old one is whole
-        old.rename(ckpt)
-    if (ckpt / "state.json").is_file():
-        state = json.loads((ckpt / "state.json").read_text())
-        if state["song"] != song or state["fingering_reward"] != fingering_reward:
-            raise Rp1mError(f"{out}: holds a run of {state['song']} ({state['fingering_reward']}); use another --out")
-        tensors = load_file(str(ckpt / "agent.safetensors"))
-        agent.load_tensors(tensors)
-        buffer.load(ckpt / "replay.safetensors")
-        rng.bit_generator.state = state["rng"]
-        buffer.rng.bit_generator.state = state["buffer_rng"]
-        torch.set_rng_state(tensors["torch_rng"])
+    state = _resume(ckpt, song, fingering_reward, agent, buffer, rng)
     run = _wandb(wandb_mode, out, song, config, fingering_reward)
     step = state["step"]
     ts = env.reset(seed=int(rng.integers(2**31)))
@@ -163,14 +111,12 @@ def train_specialist(
             _save_checkpoint(ckpt, agent, buffer, state)
         bar(step)
     rate = (step - start_step) / max(time.perf_counter() - start, 1e-9)
-    save_file({k: v.contiguous() for k, v in agent.actor.state_dict().items()}, str(out / "specialist.safetensors"))
-    (out / "specialist.json").write_text(json.dumps(
-        {"song": song, "steps": step, "seed": seed, "fingering_reward": fingering_reward,
-         "config": config.to_json(), "obs_dim": obs_dim, "act_dim": act_dim}, indent=2))
+    _write_specialist(out, agent, {"song": song, "steps": step, "seed": seed, "fingering_reward": fingering_reward,
+                                   "config": config.to_json(), "obs_dim": obs_dim, "act_dim": act_dim})
     (out / "history.json").write_text(json.dumps(state["history"], indent=2))
     if run is not None:
         run.finish()
-    return TrainResult(song, step, state["history"], out, rate)
+    return SpecialistResult(song, step, state["history"], out, rate)
 
 
 def train_specialists(
@@ -201,13 +147,35 @@ def train_specialists(
 
     if ray_address is None:
         return {song: one(song) for song in songs}
-    from rp1m_bench.parallel import fan_out
-
     results = {}
     for song, done in fan_out(one, {song: (song,) for song in songs}, ray_address=ray_address):
         # one failed song does not stop the others
         results[song] = {"error": str(done).splitlines()[-1]} if isinstance(done, Exception) else done
     return {song: results[song] for song in songs}
+
+
+def _resume(ckpt: Path, song: str, fingering_reward: str, agent: DroQ, buffer: ReplayBuffer,
+            rng: np.random.Generator) -> dict:
+    """Returns the training state, restored into agent, buffer and RNGs from `ckpt` when it holds one."""
+    recover(ckpt)  # a kill between the two renames of a save
+    if not (ckpt / "state.json").is_file():
+        return {"step": 0, "episode": 0, "history": []}
+    state = json.loads((ckpt / "state.json").read_text())
+    if state["song"] != song or state["fingering_reward"] != fingering_reward:
+        raise Rp1mError(f"{ckpt.parent}: holds a run of {state['song']} ({state['fingering_reward']}); use another --out")
+    tensors = load_file(str(ckpt / "agent.safetensors"))
+    agent.load_tensors(tensors)
+    buffer.load(ckpt / "replay.safetensors")
+    rng.bit_generator.state = state["rng"]
+    buffer.rng.bit_generator.state = state["buffer_rng"]
+    torch.set_rng_state(tensors["torch_rng"])
+    return state
+
+
+def _write_specialist(out: Path, agent: DroQ, meta: dict) -> None:
+    """Writes the actor alone (what `--actor specialist:DIR` loads)."""
+    save_file({k: v.contiguous() for k, v in agent.actor.state_dict().items()}, str(out / WEIGHTS_FILE))
+    (out / META_FILE).write_text(json.dumps(meta, indent=2))
 
 
 def _save_checkpoint(ckpt: Path, agent: DroQ, buffer: ReplayBuffer, state: dict) -> None:

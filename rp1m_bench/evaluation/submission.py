@@ -1,0 +1,78 @@
+"""A scored policy checkpoint as a leaderboard submission: plain JSON (`leaderboard/schema.json`)
+holding what the checkpoint is (its hash, config, training songs, dataset) and its scores from
+the shared evaluator on both splits. The benchmark writes one per cell; the leaderboard verifies
+and shows them."""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+from datetime import datetime, timezone
+from pathlib import Path
+
+import rp1m_bench
+from policies.checkpoint import META_FILE, MODEL_FILE, checkpoint_folder, read_meta
+from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation.evaluator import score_splits
+
+SCHEMA_ID = "rp1m-leaderboard/1"
+
+
+def checkpoint_sha256(folder: Path) -> str:
+    """Returns the sha256 of a checkpoint: its weights file, then its metadata file."""
+    digest = hashlib.sha256()
+    for name in (MODEL_FILE, META_FILE):
+        path = Path(folder) / name
+        if not path.exists():
+            raise Rp1mError(f"{folder}: no {name}; not an rp1m policy checkpoint")
+        digest.update(path.read_bytes())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def dataset_sha256(root: Path) -> str | None:
+    """Returns the sha256 of a dataset's info and data files, or None when it is not on this machine."""
+    root = Path(root)
+    if not (root / "meta" / "info.json").exists():
+        return None
+    digest = hashlib.sha256()
+    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def git_version() -> str | None:
+    """Returns the short commit of the code that runs, or None outside a git checkout."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
+                             capture_output=True, text=True, timeout=10)
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def make_submission(checkpoint: Path, method: str | None = None, inference: str | None = None,
+                    seed: int = 0, workers: int | None = None, progress: bool = True,
+                    results: dict | None = None) -> dict:
+    """Returns a submission for a trained checkpoint, with scores from the shared evaluator.
+
+    `results` (what `score_splits` returned for this checkpoint, inference and seed) saves scoring again.
+    """
+    folder = checkpoint_folder(checkpoint)
+    meta = read_meta(folder)
+    return {
+        "schema": SCHEMA_ID,
+        "method": method or f"{meta['policy']} ({len(meta.get('training_songs', []))} songs)",
+        "policy": meta["policy"],
+        "config": meta["config"],
+        "checkpoint_sha256": checkpoint_sha256(folder),
+        "dataset": {"id": meta.get("dataset", "unknown"),
+                    "content_sha256": dataset_sha256(meta["dataset_root"]) if meta.get("dataset_root") else None},
+        "code_version": {"rp1m_bench": rp1m_bench.__version__, "git": git_version()},
+        "training_songs": meta.get("training_songs", []),
+        "seeds": {"train": int(meta.get("seed", 0)), "eval": seed},
+        "inference": inference,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "results": results or score_splits(folder, inference, seed, workers, progress),
+    }

@@ -1,0 +1,46 @@
+"""The one atomic folder swap: a kill at any moment leaves a whole folder, and `recover` finds it."""
+
+import pytest
+
+from rp1m_bench.atomic import recover, staging, swap_in
+
+
+def _version(folder, text):
+    folder.mkdir()
+    (folder / "data.txt").write_text(text)
+    return folder
+
+
+class Killed(BaseException):
+    pass
+
+
+def test_swap_replaces_the_folder_and_leaves_nothing_beside_it(tmp_path):
+    target = _version(tmp_path / "ckpt", "v1")
+    swap_in(_version(staging(target), "v2"), target)
+    assert (target / "data.txt").read_text() == "v2"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
+
+
+def test_a_kill_between_the_renames_is_recovered_to_the_previous_version(tmp_path):
+    target = _version(tmp_path / "ckpt", "v1")
+
+    def kill():
+        raise Killed
+
+    with pytest.raises(Killed):
+        swap_in(_version(staging(target), "v2"), target, between=kill)
+    assert not target.exists()
+    recover(target)
+    assert (target / "data.txt").read_text() == "v1"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
+
+
+def test_a_kill_while_staging_leaves_the_folder_and_recover_clears_the_leftover(tmp_path):
+    target = _version(tmp_path / "ckpt", "v1")
+    _version(staging(target), "half")  # killed before the swap
+    recover(target)
+    assert (target / "data.txt").read_text() == "v1"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
+    recover(tmp_path / "nothing")  # nothing to recover: no error, nothing made
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
