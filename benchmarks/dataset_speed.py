@@ -35,6 +35,7 @@ def episode(steps: int, seed: int) -> dict[str, np.ndarray]:
         "observation.state": r.normal(size=(steps, F.STATE_DIM)).astype(np.float32),
         "observation.environment_state": env_state.astype(np.float32),
         "action": r.normal(size=(steps, F.ACTION_DIM)).astype(np.float32),
+        "executed_action": r.normal(size=(steps, F.ACTION_DIM)).astype(np.float32),
         "fingering": r.integers(-1, 88, (steps, 10)).astype(np.int16),
         "next.reward": r.normal(size=(steps, 1)).astype(np.float32),
         "next.done": done,

@@ -184,7 +184,8 @@ def _cmd_collect(args) -> int:
     songs = resolve_songs(args.songs)
     result = collect(
         songs, args.rollouts, args.expert, args.root, args.repo_id, args.seed, args.workers,
-        args.ray_address, args.midi_dir, progress=not args.json,
+        args.ray_address, args.midi_dir, progress=not args.json, dart_noise=args.dart_noise,
+        transpose=args.transpose,
     )
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
@@ -409,6 +410,13 @@ def _add_collect(sub) -> None:
     p.add_argument("--songs", nargs="+", default=["12"],
                    help="a nested subset size (12 25 50 100 150), 'all', or song ids (default 12)")
     p.add_argument("--rollouts", type=int, default=2, help="episodes per song (different seeds)")
+    p.add_argument("--dart-noise", type=float, default=0.0, metavar="F",
+                   help="DART: execute the expert's action plus N(0, F × range) noise and record the clean "
+                        "action as `action` (the executed one as `executed_action`); use it with "
+                        "--expert expert (no noise of its own)")
+    p.add_argument("--transpose", type=int, default=0, metavar="N",
+                   help="rollouts after a song's first play it shifted by up to ±N semitones, where it "
+                        "stays on the 88 keys (per-episode metadata rp1m/transpose)")
     p.add_argument("--expert", default=None, help="actor spec (default expert:noise=0.01; or specialist:DIR)")
     p.add_argument("--root", type=Path, default=None, help="dataset folder (default $HF_LEROBOT_HOME/rp1m)")
     p.add_argument("--repo-id", default="rp1m")

@@ -50,6 +50,9 @@ class Rollout:
     observations: np.ndarray | None = None  # (T, 1144) the observation each action answered
     nonfinite_actions: int = 0  # steps where the actor returned NaN or inf
     clipped_actions: int = 0  # steps where it returned values outside the bounds
+    # (T, 39) the action the actor itself chose, where it executed another (an actor with a
+    # `label` after `act`: DART's clean expert action under executed noise); None otherwise
+    labels: np.ndarray | None = None
 
 
 _WORKER_ENVS: dict = {}
@@ -95,10 +98,16 @@ def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool, on
     observations = np.zeros((steps, len(ts.observation)), dtype=np.float32) if keep_observations else None
     previous = env.hold_action()
     nonfinite = clipped = 0
+    labels = None
     for t in range(steps):
         if observations is not None:
             observations[t] = ts.observation
         action = np.array(actor.act(ts.observation), dtype=np.float64, copy=True)
+        label = getattr(actor, "label", None)
+        if label is not None:
+            if labels is None:
+                labels = np.zeros((steps, len(low)))
+            labels[t] = np.clip(label, low, high)
         if action.shape != low.shape:
             raise Rp1mError(f"actor {actor.name!r} returned an action of shape {action.shape}, expected {low.shape}")
         nan = np.isnan(action)
@@ -117,4 +126,5 @@ def _rollout(env: PianoEnv, actor: Actor, seed: int, keep_observations: bool, on
         fingering[t] = env.fingering
         if on_step is not None:
             on_step(env, t)
-    return Rollout(song, seed, actions, pressed, sustain, rewards, fingering, observations, nonfinite, clipped)
+    return Rollout(song, seed, actions, pressed, sustain, rewards, fingering, observations, nonfinite, clipped,
+                   labels)

@@ -24,6 +24,7 @@ from rp1m_bench.dataset import (
 )
 from rp1m_bench.dataset.frames import FrameStore, Horizons
 from rp1m_bench.errors import Rp1mError
+from rp1m_bench.evaluation import rollout_metrics
 
 CLI = [str(Path(sys.executable).parent / "rp1m-bench")]
 
@@ -100,6 +101,74 @@ def test_frames_replay_in_the_environment(dataset_root, songs_dir):
         ts = env.step(frame["action"].numpy().astype(np.float64))
         pressed_any += env.key_activation.any()
     assert pressed_any > 0 and same_keys >= 0.95 * steps and worst < 1e-2, (worst, same_keys, steps)
+
+
+def test_dart_labels_are_the_experts_clean_actions_for_the_states_it_was_in(songs_dir, tmp_path):
+    """With DART the environment executes the expert's action plus noise; the dataset's `action` is
+    the clean action the expert chose in that state, `executed_action` what was executed, and the
+    expert is told what was executed. Replayed in process with a spy between DART and the expert."""
+    from rp1m_bench.actors import DartActor, make_actor
+    from rp1m_bench.music import load_song
+    from rp1m_bench.play import rollout, worker_env
+
+    root = tmp_path / "rp1m"
+    result = collect(SONGS[:1], rollouts=2, expert="expert", root=root, workers=1, midi_dir=songs_dir,
+                     progress=False, dart_noise=0.05, transpose=4)
+    assert not result.errors
+    ds, table = open_dataset(root), episodes_table(root)
+    song = load_song(SONGS[0], midi_dir=songs_dir)
+    assert list(table["dart_noise"]) == [0.05, 0.05] and int(table["transpose"][0]) == 0
+    shift = int(table["transpose"][1])
+    assert shift in song.transpositions(4) and shift != 0
+
+    class Spy:
+        name = "spy"
+
+        def __init__(self, actor):
+            self.actor, self.chosen, self.told = actor, [], []
+
+        def reset(self, env, seed):
+            self.actor.reset(env, seed)
+
+        def act(self, observation):
+            action = self.actor.act(observation)
+            self.chosen.append(np.array(action))
+            return action
+
+        def executed(self, action):
+            self.told.append(np.array(action))
+            self.actor.executed(action)
+
+    env = worker_env()
+    env.set_song(song.transposed(shift))
+    spy = Spy(make_actor("expert"))
+    episode = rollout(env, DartActor(spy, 0.05), int(table["seed"][1]), keep_observations=True)
+    clean, executed = np.array(spy.chosen), episode.actions
+    np.testing.assert_array_equal(episode.labels, clean)
+    np.testing.assert_array_equal(np.array(spy.told), executed)  # the expert followed what was executed
+    spec = env.action_spec()
+    noise = (executed - clean)[:, :38] / (spec.maximum - spec.minimum)[:38]
+    assert 0.03 < noise.std() < 0.06 and np.array_equal(executed[:, 38], clean[:, 38])  # sustain clean
+    start = int(ds.meta.episodes[1]["dataset_from_index"])
+    frames = [ds[start + t] for t in range(len(clean))]
+    np.testing.assert_array_equal(np.stack([f["action"].numpy() for f in frames]), clean.astype(np.float32))
+    np.testing.assert_array_equal(np.stack([f["executed_action"].numpy() for f in frames]),
+                                  executed.astype(np.float32))
+    assert float(table["f1"][1]) == pytest.approx(rollout_metrics(episode)["f1"])
+
+
+def test_transposition_shifts_the_goals_and_refuses_to_leave_the_keys(songs_dir):
+    from rp1m_bench.errors import SongError
+    from rp1m_bench.music import load_song
+
+    song = load_song(SONGS[0], midi_dir=songs_dir)
+    lo, hi = song.key_range
+    up = song.transposed(5)
+    assert up.key_range == (lo + 5, hi + 5) and up.n_notes == song.n_notes and up.id == song.id
+    np.testing.assert_array_equal(up.transposed(-5).notes, song.notes)
+    assert song.transpositions(100) == list(range(-lo, 88 - hi))
+    with pytest.raises(SongError, match="leaves the 88 keys"):
+        song.transposed(88 - hi)
 
 
 def test_frame_store_matches_lerobot_windows(dataset_root):

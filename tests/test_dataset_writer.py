@@ -42,6 +42,7 @@ def _episode(steps, seed):
         "observation.state": r.normal(size=(steps, F.STATE_DIM)).astype(np.float32),
         "observation.environment_state": (r.random((steps, F.ENVIRONMENT_DIM)) > 0.8).astype(np.float32),
         "action": r.normal(size=(steps, F.ACTION_DIM)).astype(np.float32),
+        "executed_action": r.normal(size=(steps, F.ACTION_DIM)).astype(np.float32),
         "fingering": r.integers(-1, 88, (steps, 10)).astype(np.int16),
         "next.reward": r.normal(size=(steps, 1)).astype(np.float32),
         "next.done": done,

@@ -38,7 +38,9 @@ FEATURE_DOCS = {
     "observation.state": "hand joint angles (2×23, right then left) and fingertip positions (2×15, metres)",
     "observation.environment_state": "piano key states (88, 0–1), sustain pedal (1), goal: keys and sustain "
                                      "due at this and the next 10 steps (11×89)",
-    "action": "joint position targets, 19 per hand (RoboPianist's reduced action space), then sustain",
+    "action": "joint position targets, 19 per hand (RoboPianist's reduced action space), then sustain: "
+              "the expert's action for this state (with DART, its clean action, not the executed one)",
+    "executed_action": "what the environment received: `action`, plus DART's noise when the collection used it",
     "fingering": "key (0–87) the OT reward assigned to each finger this step, or -1: the discovered fingering",
     "next.reward": "the RP1M reward of this step (OT + key press + sustain + collision + energy)",
     "next.done": "true on the episode's last frame",
@@ -64,8 +66,8 @@ def card_text(root: Path | None = None, repo_id: str = F.REPO_ID) -> str:
     lines = [
         "RP1M-style motion data for bimanual robot piano playing: two simulated Shadow hands (MuJoCo, "
         "the RoboPianist models) play sheet music; each episode is one song (a chunk of at most 550 "
-        "control steps of a piece), played by an expert. Made with "
-        "[rp1m-bench](https://github.com/rp1m-bench) `rp1m-bench collect`; load it with "
+        "control steps of a piece), played by an expert. Made with rp1m-bench's "
+        "`rp1m-bench collect`; load it with "
         f"`LeRobotDataset(\"{repo_id}\")`.",
         "",
         "## Counts",
@@ -77,8 +79,14 @@ def card_text(root: Path | None = None, repo_id: str = F.REPO_ID) -> str:
         "",
         "## Expert and settings",
         "",
-        f"- expert: `{request.get('expert', '?')}`, {request.get('rollouts', '?')} rollouts per song, "
+        f"- expert: `{request.get('expert', '?')}`, **{request.get('rollouts', '?')} rollouts per song**, "
         f"seed {request.get('seed', '?')}",
+        (f"- DART: the executed action is the expert's plus Gaussian noise of {request['dart_noise']} × each "
+         "actuator's range; `action` is the expert's clean action, `executed_action` what was executed"
+         if request.get("dart_noise") else
+         "- no DART noise: `action` is what was executed (any noise in the expert spec is in the labels)"),
+        (f"- transposition: rollouts after a song's first play it shifted by up to ±{request['transpose']} "
+         "semitones (per-episode `rp1m/transpose`)" if request.get("transpose") else "- no transposition"),
         "- control step 0.05 s (physics 0.005 s), tempo stretch 1.25, silence trimmed, gravity compensation, "
         "goal lookahead 10, episodes chunked at 550 steps" if settings else "- settings: see meta/rp1m_collection.json",
         "",

@@ -19,17 +19,18 @@ import uuid
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
 from lerobot.datasets.aggregate import aggregate_datasets
 from lerobot.utils.constants import HF_LEROBOT_HOME
 
-from rp1m_bench.actors import make_actor
+from rp1m_bench.actors import DartActor, make_actor
 from rp1m_bench.atomic import recover, staging, swap_in
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.writer import create_writer
 from rp1m_bench.env.scene import PHYSICS_TIMESTEP
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation.metrics import rollout_metrics
-from rp1m_bench.music import load_song
+from rp1m_bench.music import Song, load_song
 from rp1m_bench.music.goals import RP1M
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.parallel import fan_out
@@ -65,9 +66,12 @@ class Request:
     rollouts: int
     expert: str
     seed: int
+    dart_noise: float = 0.0  # > 0: execute the expert's action plus this noise, record the clean one
+    transpose: int = 0  # > 0: rollouts after the first play the song shifted by up to ± this many semitones
 
     def shard_name(self, song_id: str) -> str:
-        key = json.dumps([song_id, self.rollouts, self.expert, self.seed])
+        perturbed = [self.dart_noise, self.transpose] if self.dart_noise or self.transpose else []
+        key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed])
         safe = "".join(c if c.isalnum() else "_" for c in song_id)[:80]
         return f"{safe}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
 
@@ -88,10 +92,21 @@ class CollectResult:
         return out
 
 
+def transposition(song: Song, rollout_index: int, limit: int, seed: int) -> int:
+    """Returns the semitones rollout `rollout_index` of `song` is shifted by: none for the first
+    rollout (so a collection with transposition holds the untransposed one too), else one of the
+    shifts within ±limit that keep the song on the keys, drawn from the episode's seed."""
+    if limit <= 0 or rollout_index == 0:
+        return 0
+    return int(np.random.default_rng([seed, 0x7A5]).choice(song.transpositions(limit)))
+
+
 def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str,
-                 midi_dir: str | None = None) -> dict:
+                 midi_dir: str | None = None, dart_noise: float = 0.0, transpose: int = 0) -> dict:
     """Rolls the expert out `rollouts` times on one song into the shard dataset `shard`.
 
+    With `dart_noise` the expert's action plus that noise is executed and the clean action is the
+    label (`DartActor`); with `transpose` later rollouts play the song shifted (`transposition`).
     Runs in a worker. The shard appears only when complete (written under a temporary name).
     """
     final = Path(shard)
@@ -99,24 +114,29 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
         return json.loads((final / _SHARD_MARK).read_text())
     song = load_song(song_id, midi_dir=Path(midi_dir) if midi_dir else None)
     env = worker_env()
-    env.set_song(song)
     actor = make_actor(expert)
+    if dart_noise > 0:
+        actor = DartActor(actor, dart_noise)
     tmp = final.parent / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
     writer = create_writer(tmp)
     episodes = []
     start = time.process_time()
     for k in range(rollouts):
         seed_k = episode_seed(seed, f"{song_id}/{k}")
+        shift = transposition(song, k, transpose, seed_k)
+        env.set_song(song.transposed(shift))
         episode = rollout(env, actor, seed_k, keep_observations=True)
-        m = rollout_metrics(episode)
+        m = rollout_metrics(episode)  # against the goals that were played
         meta = {
             "rp1m/song_id": song_id, "rp1m/piece": song.piece, "rp1m/chunk": song.chunk,
             "rp1m/expert": expert, "rp1m/seed": seed_k,
             "rp1m/precision": m["precision"], "rp1m/recall": m["recall"], "rp1m/f1": m["f1"],
             "rp1m/sustain_f1": m["sustain_f1"], "rp1m/onset_f1": m["onset_f1"],
+            "rp1m/dart_noise": float(dart_noise), "rp1m/transpose": shift,
         }
-        arrays = F.episode_arrays(episode.observations, episode.actions.astype("float32"),
-                                  episode.fingering, episode.rewards)
+        labels = episode.actions if episode.labels is None else episode.labels
+        arrays = F.episode_arrays(episode.observations, labels, episode.fingering, episode.rewards,
+                                  executed=episode.actions)
         writer.write_episode(arrays, task=song_id, metadata=meta)
         episodes.append({k.removeprefix("rp1m/"): v for k, v in meta.items()})
     writer.finalize()
@@ -185,8 +205,6 @@ def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks
 
 def song_summary(marks: list[dict]) -> dict[str, dict]:
     """Returns per-song F1 statistics of the episodes (mean, min, max, count), by song id."""
-    import numpy as np
-
     out = {}
     for mark in marks:
         f1 = np.array([e["f1"] for e in mark["episodes"]])
@@ -203,16 +221,25 @@ def song_summary(marks: list[dict]) -> dict[str, dict]:
 def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             root: Path | None = None, repo_id: str = F.REPO_ID, seed: int = 0,
             workers: int | None = None, ray_address: str | None = None,
-            midi_dir: Path | None = None, progress: bool = True) -> CollectResult:
-    """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably."""
+            midi_dir: Path | None = None, progress: bool = True, dart_noise: float = 0.0,
+            transpose: int = 0) -> CollectResult:
+    """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably.
+
+    `dart_noise` > 0: DART (the clean expert action is recorded as `action`, the executed noisy one
+    as `executed_action`); `transpose` > 0: later rollouts shifted by up to ± that many semitones.
+    """
     if rollouts < 1:
         raise Rp1mError(f"--rollouts must be at least 1, got {rollouts}")
+    if not 0 <= dart_noise < 1:
+        raise Rp1mError(f"--dart-noise is a fraction of each action's range in [0, 1), got {dart_noise}")
+    if not 0 <= transpose <= 12:
+        raise Rp1mError(f"--transpose is at most 12 semitones (one octave), got {transpose}")
     if not songs:
         raise Rp1mError("no songs to collect")
     make_actor(expert)  # a bad expert spec fails here, once, not in every worker
     started = time.perf_counter()
     root = Path(root) if root else default_root(repo_id)
-    request = Request(list(songs), rollouts, expert, seed)
+    request = Request(list(songs), rollouts, expert, seed, float(dart_noise), int(transpose))
     result = CollectResult(root)
     _prepare_root(root)
     if _is_complete(root, request):
@@ -229,7 +256,8 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
         if (shard[s] / _SHARD_MARK).exists():
             marks[s] = json.loads((shard[s] / _SHARD_MARK).read_text())
             result.reused.append(s)
-    tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None)
+    tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None, dart_noise,
+                 transpose)
              for s in songs if s not in marks}
     with progress_bar(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
         for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address):

@@ -93,7 +93,8 @@ def group_episodes(arrays: dict[str, np.ndarray], name: str, down: np.ndarray):
         done[-1] = True
         frames = {
             "observation.state": state, "observation.environment_state": env_state,
-            "action": actions[i], "fingering": np.full((steps, 10), F.NO_KEY, dtype=np.int16),
+            "action": actions[i], "executed_action": actions[i],
+            "fingering": np.full((steps, 10), F.NO_KEY, dtype=np.int16),
             "next.reward": np.zeros((steps, 1), dtype=np.float32), "next.done": done,
         }
         # The key state observed at t+1 is what action t pressed; the goal at t is what it asked for.
@@ -141,7 +142,7 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
                             "rp1m/expert": f"converted:{path.name}", "rp1m/seed": -1,
                             "rp1m/precision": scores["precision"], "rp1m/recall": scores["recall"],
                             "rp1m/f1": scores["f1"], "rp1m/sustain_f1": scores["sustain_f1"],
-                            "rp1m/onset_f1": scores["onset_f1"],
+                            "rp1m/onset_f1": scores["onset_f1"], "rp1m/dart_noise": 0.0, "rp1m/transpose": 0,
                         }
                         writer.write_episode(arrays_i, task=name, metadata=meta)
                         episodes += 1

@@ -29,6 +29,7 @@ NO_KEY = -1  # fingering entry of a finger that no key was assigned to
 EPISODE_COLUMNS = (
     "rp1m/song_id", "rp1m/piece", "rp1m/chunk", "rp1m/expert", "rp1m/seed",
     "rp1m/precision", "rp1m/recall", "rp1m/f1", "rp1m/sustain_f1", "rp1m/onset_f1",
+    "rp1m/dart_noise", "rp1m/transpose",
 )
 
 
@@ -69,6 +70,8 @@ def feature_spec() -> dict:
             "dtype": "float32", "shape": (ENVIRONMENT_DIM,), "names": environment_state_names(),
         },
         "action": {"dtype": "float32", "shape": (ACTION_DIM,), "names": action_names()},
+        # what was executed: `action` plus DART's noise when the collection used it, else `action`
+        "executed_action": {"dtype": "float32", "shape": (ACTION_DIM,), "names": action_names()},
         "fingering": {"dtype": "int16", "shape": (10,), "names": list(FINGER_NAMES)},
         "next.reward": {"dtype": "float32", "shape": (1,), "names": None},
         "next.done": {"dtype": "bool", "shape": (1,), "names": None},
@@ -76,8 +79,9 @@ def feature_spec() -> dict:
 
 
 def episode_arrays(observations: np.ndarray, actions: np.ndarray, fingering: np.ndarray,
-                   rewards: np.ndarray) -> dict[str, np.ndarray]:
-    """Returns one episode's frames as feature arrays (T rows each), in the dataset's dtypes."""
+                   rewards: np.ndarray, executed: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Returns one episode's frames as feature arrays (T rows each), in the dataset's dtypes:
+    `actions` are the labels, `executed` what the environment received (default: the labels)."""
     state, env_state = split_observation(np.asarray(observations, dtype=np.float32))
     steps = len(actions)
     done = np.zeros((steps, 1), dtype=bool)
@@ -86,6 +90,7 @@ def episode_arrays(observations: np.ndarray, actions: np.ndarray, fingering: np.
         "observation.state": np.ascontiguousarray(state),
         "observation.environment_state": np.ascontiguousarray(env_state),
         "action": np.asarray(actions, dtype=np.float32),
+        "executed_action": np.asarray(actions if executed is None else executed, dtype=np.float32),
         "fingering": np.asarray(fingering, dtype=np.int16),
         "next.reward": np.asarray(rewards, dtype=np.float32).reshape(steps, 1),
         "next.done": done,

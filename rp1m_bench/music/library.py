@@ -72,6 +72,33 @@ class Song:
             "human_fingering": self.has_fingering,
         }
 
+    def transpositions(self, limit: int) -> list[int]:
+        """Returns the shifts in semitones within ±limit that keep every note on the 88 keys."""
+        lo, hi = self.key_range
+        if lo < 0:
+            return [0]
+        return [k for k in range(-limit, limit + 1) if lo + k >= 0 and hi + k < goals_lib.NUM_KEYS]
+
+    def transposed(self, semitones: int) -> "Song":
+        """Returns the song `semitones` higher (lower when negative), with the same id; SongError when
+        a note would leave the keyboard."""
+        if semitones == 0:
+            return self
+        if semitones not in self.transpositions(abs(semitones)):
+            raise SongError(self.id, f"transposed by {semitones:+d} semitones it leaves the 88 keys "
+                                     f"(it spans keys {self.key_range[0]}-{self.key_range[1]})")
+
+        def shift(a: np.ndarray, fill) -> np.ndarray:
+            out = np.full_like(a, fill)
+            if semitones > 0:
+                out[:, semitones:] = a[:, :-semitones]
+            else:
+                out[:, :semitones] = a[:, -semitones:]
+            return out
+
+        return Song(self.id, self.piece, self.chunk, shift(self.notes, False), self.sustain,
+                    shift(self.fingering, -1), self.control_timestep)
+
 
 def parse_song_id(song_id: str) -> tuple[str, int]:
     """Returns (piece id, chunk index) of `piece#chunk`; raises SongError otherwise."""

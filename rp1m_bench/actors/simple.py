@@ -1,4 +1,5 @@
-"""The floor actors (do nothing, act at random) and a push: random steps inside another actor."""
+"""The floor actors (do nothing, act at random) and two perturbations of another actor: a push
+(random steps mid-song) and DART (noise on every executed action, the clean one kept as the label)."""
 
 from __future__ import annotations
 
@@ -57,3 +58,35 @@ class PushedActor:
         if hasattr(self.actor, "executed"):
             self.actor.executed(action)
         return action
+
+
+class DartActor:
+    """Another actor with Gaussian noise on what is executed (DART, Laskey et al. 2017): each step
+    the wrapped actor chooses a clean action, which becomes `label` (the dataset's `action`), and
+    clean + N(0, noise² · range²) on the hand actuators is executed (the sustain pedal stays clean).
+    The actor is told what was executed (`executed`), so that an expert's servo observer follows
+    the state it really reaches."""
+
+    name = "dart"
+
+    def __init__(self, actor: Actor, noise: float) -> None:
+        if noise < 0:
+            raise ValueError(f"DART noise must be >= 0, got {noise}")
+        self.actor, self.noise = actor, noise
+        self.label: np.ndarray | None = None
+
+    def reset(self, env, seed: int) -> None:
+        self.actor.reset(env, seed)
+        spec = env.action_spec()
+        self._low, self._high = spec.minimum, spec.maximum
+        self._span = (spec.maximum - spec.minimum) * (np.arange(len(spec.minimum)) < len(spec.minimum) - 1)
+        self._rng = np.random.default_rng([seed, 0xDA27])  # a stream of its own, apart from the actor's
+        self.label = None
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        clean = np.asarray(self.actor.act(observation), dtype=np.float64)
+        self.label = clean
+        executed = np.clip(clean + self._rng.normal(0.0, self.noise, len(clean)) * self._span, self._low, self._high)
+        if hasattr(self.actor, "executed"):
+            self.actor.executed(executed)
+        return executed
