@@ -1,0 +1,123 @@
+"""Which data teaches: BC-MLP at 12 songs trained on collections that differ in one thing each —
+noisy labels vs DART's clean labels, rollouts per song, transposed rollouts — scored on both splits.
+
+    .venv/bin/python benchmarks/data_recipe.py [--arms dart-k4 noisy-k4 ...] [--steps 10000]
+
+Each arm collects its dataset (`collect`, resumable) under `--runs/<arm>/rp1m`, trains BC-MLP
+(`train`, resumable; in-distribution F1 every `--eval-every` steps for the learning curve), then
+scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
+after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
+drawn in data_recipe_12.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
+
+# arm -> (expert spec, rollouts per song, DART noise, transposition limit in semitones)
+ARMS = {
+    "noisy-k1": ("expert:noise=0.05", 1, 0.0, 0),
+    "noisy-k4": ("expert:noise=0.05", 4, 0.0, 0),
+    "dart-k1": ("expert", 1, 0.05, 0),
+    "dart-k4": ("expert", 4, 0.05, 0),
+    "dart-k4-transpose": ("expert", 4, 0.05, 6),
+    "dart-k16": ("expert", 16, 0.05, 0),
+}
+
+
+def run_arm(arm: str, args) -> dict:
+    from rp1m_bench.dataset import collect, episodes_table
+    from rp1m_bench.evaluation import score_splits
+    from rp1m_bench.music.splits import split_songs
+    from rp1m_bench.train import TrainSettings, train
+
+    expert, rollouts, dart, transpose = ARMS[arm]
+    root = args.runs / arm / "rp1m"
+    started = time.perf_counter()
+    collected = collect(split_songs("train", args.songs), rollouts, expert, root=root, workers=args.workers,
+                        dart_noise=dart, transpose=transpose, progress=False)
+    if collected.errors:
+        raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
+    collect_s = time.perf_counter() - started
+    table = episodes_table(root)
+    started = time.perf_counter()
+    run = train(TrainSettings(policy="bc-mlp", songs=args.songs, steps=args.steps, seed=args.seed, root=root,
+                              out=args.runs / arm / f"bc-mlp-s{args.seed}", eval_every=args.eval_every,
+                              eval_songs=12, eval_workers=args.workers, wandb_mode="disabled", progress=False))
+    train_s = time.perf_counter() - started
+    scores = score_splits(run.out / "checkpoint", None, 0, args.workers)
+    return {
+        "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
+        "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
+                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1)},
+        "train": {"steps": run.step, "batch_size": 1024, "samples_per_second": round(run.samples_per_second, 1),
+                  "wall_s": round(train_s, 1)},
+        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in run.history if "eval_f1" in h],
+        "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
+        "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
+    }
+
+
+def plot(report: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (curve, bars) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for row in report["arms"].values():
+        pts = row["id_f1_by_step"]
+        curve.plot([p["step"] for p in pts], [p["f1"] for p in pts], marker="o", label=row["arm"])
+    curve.set(xlabel="training steps (batch 1024)", ylabel="in-distribution F1", title="BC-MLP, 12 songs")
+    curve.grid(alpha=0.3)
+    curve.legend(frameon=False, fontsize=8)
+    names = list(report["arms"])
+    x = range(len(names))
+    bars.bar([i - 0.2 for i in x], [report["arms"][n]["id_f1"] for n in names], 0.4, label="in-distribution")
+    bars.bar([i + 0.2 for i in x], [report["arms"][n]["ood_f1"] for n in names], 0.4, label="out-of-distribution")
+    bars.set_xticks(list(x), names, rotation=20, fontsize=8)
+    bars.set(ylabel="key-press F1", title=f"after {report['settings']['steps']} steps")
+    bars.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--arms", nargs="+", default=["dart-k4", "noisy-k4", "dart-k4-transpose", "dart-k16"],
+                        choices=list(ARMS))
+    parser.add_argument("--songs", type=int, default=12)
+    parser.add_argument("--steps", type=int, default=10_000)
+    parser.add_argument("--eval-every", type=int, default=2500)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
+    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
+    args = parser.parse_args()
+    report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
+    report["settings"] = {"policy": "bc-mlp", "songs": args.songs, "steps": args.steps, "seed": args.seed,
+                          "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
+    for arm in args.arms:
+        done = report["arms"].get(arm)
+        if done and done["train"]["steps"] == args.steps:
+            continue
+        print(f"{arm}: collecting, training, scoring", flush=True)
+        report["arms"][arm] = run_arm(arm, args)
+        report.update(provenance())
+        args.out.write_text(json.dumps(report, indent=1) + "\n")
+        plot(report, args.out.with_suffix(".png"))
+        row = report["arms"][arm]
+        print(f"{arm}: ID {row['id_f1']:.3f}  OOD {row['ood_f1']:.3f}  "
+              f"(expert episodes F1 {row['dataset']['episode_f1_mean']:.3f})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
