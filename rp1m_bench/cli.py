@@ -278,6 +278,21 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_dagger(args) -> int:
+    from rp1m_bench.train import DaggerSettings, run_dagger
+
+    settings = DaggerSettings(
+        policy=args.policy, songs=args.songs, rounds=args.rounds, root=args.root,
+        out=args.out or Path(f"runs/dagger-{args.policy}-{args.songs}-s{args.seed}"), beta=args.beta,
+        beta_decay=args.beta_decay, rollouts=args.rollouts, expert=args.expert_spec, steps=args.steps,
+        steps_per_round=args.steps_per_round, seed=args.seed, batch_size=args.batch_size,
+        overrides=dict(_parse_override(o) for o in args.set or []), workers=args.workers, progress=not args.json,
+    )
+    report = run_dagger(settings)
+    print(json.dumps(report["rounds"], indent=2))
+    return 0
+
+
 # -- benchmark --------------------------------------------------------------------------------
 
 
@@ -478,6 +493,27 @@ def _add_train(sub) -> None:
     p.set_defaults(func=_cmd_train)
 
 
+def _add_dagger(sub) -> None:
+    p = sub.add_parser("dagger", help="DAgger: the policy plays, the training-free expert labels, training continues")
+    p.add_argument("--policy", required=True, help="bc-mlp, bet, dp-u or dp-t")
+    p.add_argument("--songs", type=int, default=12, help="nested subset size: 12 25 50 100 150")
+    p.add_argument("--rounds", type=int, default=4, help="rounds after round 0 (training on the offline data)")
+    p.add_argument("--beta", type=float, default=0.5, help="round 1's share of steps the expert executes")
+    p.add_argument("--beta-decay", type=float, default=0.5, help="β of round r = beta × decay^(r-1)")
+    p.add_argument("--rollouts", type=int, default=1, help="labelled episodes per song per round")
+    p.add_argument("--expert", dest="expert_spec", default="expert", help="the labelling expert's spec")
+    p.add_argument("--steps", type=int, default=1000, help="training steps of round 0")
+    p.add_argument("--steps-per-round", type=int, default=1000)
+    p.add_argument("--batch-size", type=int, default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--root", type=Path, default=None, help="the offline dataset (default $HF_LEROBOT_HOME/rp1m)")
+    p.add_argument("--out", type=Path, default=None, help="run folder (default runs/dagger-<policy>-<songs>-s<seed>)")
+    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="override configs/policies/<policy>.yaml")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_dagger)
+
+
 def _add_benchmark(sub) -> None:
     p = sub.add_parser("benchmark", help="the multi-task table: train and score policies × song counts")
     p.add_argument("--policies", nargs="+", default=["bc-mlp", "bet", "dp-u", "dp-t"])
@@ -546,7 +582,7 @@ def _add_demo(sub) -> None:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rp1m-bench", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_songs, _add_eval, _add_specialist, _add_collect, _add_dataset, _add_convert, _add_train, _add_benchmark, _add_leaderboard, _add_render, _add_demo):
+    for add in (_add_songs, _add_eval, _add_specialist, _add_collect, _add_dataset, _add_convert, _add_train, _add_dagger, _add_benchmark, _add_leaderboard, _add_render, _add_demo):
         add(sub)
     return parser
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from rp1m_bench.actors.simple import DartActor, NoneActor, PushedActor, RandomActor
+from rp1m_bench.actors.simple import DartActor, MixtureActor, NoneActor, PushedActor, RandomActor
 from rp1m_bench.errors import ActorError
 from rp1m_bench.play import Actor
 
@@ -65,5 +65,5 @@ def make_actor(spec: str) -> Actor:
     return _REGISTRY[kind](arg)
 
 
-__all__ = ["FLOORS", "Actor", "ActorFactory", "DartActor", "NoneActor", "PushedActor", "RandomActor", "make_actor",
+__all__ = ["FLOORS", "Actor", "ActorFactory", "DartActor", "MixtureActor", "NoneActor", "PushedActor", "RandomActor", "make_actor",
            "register_actor"]

@@ -1,5 +1,6 @@
-"""The floor actors (do nothing, act at random) and two perturbations of another actor: a push
-(random steps mid-song) and DART (noise on every executed action, the clean one kept as the label)."""
+"""The floor actors (do nothing, act at random), and actors that execute something other than an
+expert's action while keeping the expert's as the label: a push (random steps mid-song), DART
+(noise on every executed action) and DAgger's mixture (a learner acting on some steps)."""
 
 from __future__ import annotations
 
@@ -89,4 +90,34 @@ class DartActor:
         executed = np.clip(clean + self._rng.normal(0.0, self.noise, len(clean)) * self._span, self._low, self._high)
         if hasattr(self.actor, "executed"):
             self.actor.executed(executed)
+        return executed
+
+
+class MixtureActor:
+    """DAgger's β-mixture: each step the expert and the learner both act on the observation; the
+    expert's action is executed with probability β, the learner's otherwise, and the expert's is
+    the label. The expert is told what was executed, so that its servo observer follows the state
+    the mixture really reaches."""
+
+    name = "mixture"
+
+    def __init__(self, expert: Actor, learner: Actor, beta: float) -> None:
+        if not 0 <= beta <= 1:
+            raise ValueError(f"beta is the share of steps the expert executes, in [0, 1]; got {beta}")
+        self.expert, self.learner, self.beta = expert, learner, beta
+        self.label: np.ndarray | None = None
+
+    def reset(self, env, seed: int) -> None:
+        self.expert.reset(env, seed)
+        self.learner.reset(env, seed)
+        self._rng = np.random.default_rng([seed, 0xDA66])
+        self.label = None
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        ours = np.asarray(self.expert.act(observation), dtype=np.float64)
+        theirs = np.asarray(self.learner.act(observation), dtype=np.float64)
+        self.label = ours
+        executed = ours if self._rng.random() < self.beta else theirs
+        if hasattr(self.expert, "executed"):
+            self.expert.executed(executed)
         return executed

@@ -23,7 +23,7 @@ import numpy as np
 from lerobot.datasets.aggregate import aggregate_datasets
 from lerobot.utils.constants import HF_LEROBOT_HOME
 
-from rp1m_bench.actors import DartActor, make_actor
+from rp1m_bench.actors import DartActor, MixtureActor, make_actor
 from rp1m_bench.atomic import recover, staging, swap_in
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.writer import create_writer
@@ -68,9 +68,14 @@ class Request:
     seed: int
     dart_noise: float = 0.0  # > 0: execute the expert's action plus this noise, record the clean one
     transpose: int = 0  # > 0: rollouts after the first play the song shifted by up to ± this many semitones
+    learner: str | None = None  # DAgger: this actor executes on a share 1 - beta of the steps
+    beta: float = 1.0
+    dagger_round: int = -1  # -1: not a DAgger round
 
     def shard_name(self, song_id: str) -> str:
         perturbed = [self.dart_noise, self.transpose] if self.dart_noise or self.transpose else []
+        if self.learner:
+            perturbed += [self.learner, self.beta, self.dagger_round]
         key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed])
         safe = "".join(c if c.isalnum() else "_" for c in song_id)[:80]
         return f"{safe}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
@@ -102,11 +107,15 @@ def transposition(song: Song, rollout_index: int, limit: int, seed: int) -> int:
 
 
 def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str,
-                 midi_dir: str | None = None, dart_noise: float = 0.0, transpose: int = 0) -> dict:
+                 midi_dir: str | None = None, dart_noise: float = 0.0, transpose: int = 0,
+                 learner: str | None = None, beta: float = 1.0, dagger_round: int = -1,
+                 learner_sha256: str = "") -> dict:
     """Rolls the expert out `rollouts` times on one song into the shard dataset `shard`.
 
     With `dart_noise` the expert's action plus that noise is executed and the clean action is the
-    label (`DartActor`); with `transpose` later rollouts play the song shifted (`transposition`).
+    label (`DartActor`); with `transpose` later rollouts play the song shifted (`transposition`);
+    with a `learner`, the learner executes on a share 1 - beta of the steps and the expert labels
+    every state (`MixtureActor`, a DAgger round).
     Runs in a worker. The shard appears only when complete (written under a temporary name).
     """
     final = Path(shard)
@@ -117,6 +126,8 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
     actor = make_actor(expert)
     if dart_noise > 0:
         actor = DartActor(actor, dart_noise)
+    if learner:
+        actor = MixtureActor(actor, make_actor(learner), beta)
     tmp = final.parent / f".tmp-{final.name}-{uuid.uuid4().hex[:8]}"
     writer = create_writer(tmp)
     episodes = []
@@ -133,6 +144,8 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
             "rp1m/precision": m["precision"], "rp1m/recall": m["recall"], "rp1m/f1": m["f1"],
             "rp1m/sustain_f1": m["sustain_f1"], "rp1m/onset_f1": m["onset_f1"],
             "rp1m/dart_noise": float(dart_noise), "rp1m/transpose": shift,
+            "rp1m/dagger_round": int(dagger_round), "rp1m/beta": float(beta) if learner else 1.0,
+            "rp1m/learner": learner_sha256 if learner else "",
         }
         labels = episode.actions if episode.labels is None else episode.labels
         arrays = F.episode_arrays(episode.observations, labels, episode.fingering, episode.rewards,
@@ -186,11 +199,21 @@ def _is_complete(root: Path, request: Request) -> bool:
     return info.get("request") == asdict(request) and not info.get("errors")
 
 
+def merge_datasets(sources: list[Path], root: Path, repo_id: str = F.REPO_ID,
+                   files: dict[str, object] | None = None) -> None:
+    """Writes the episodes of the RP1M datasets `sources`, in order, as one dataset at `root`,
+    replacing it atomically (`atomic.swap_in`); `files` (name -> JSON-able) go into its meta/."""
+    recover(root)
+    tmp = staging(root)
+    aggregate_datasets(repo_ids=[repo_id] * len(sources), aggr_repo_id=repo_id, roots=[Path(s) for s in sources],
+                       aggr_root=tmp, data_files_size_in_mb=MERGED_FILE_MB)
+    for name, content in (files or {}).items():
+        (tmp / "meta" / name).write_text(json.dumps(content, indent=1))
+    swap_in(tmp, root)
+
+
 def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks: list[dict],
            errors: dict[str, str]) -> None:
-    tmp = staging(root)
-    aggregate_datasets(repo_ids=[repo_id] * len(shards), aggr_repo_id=repo_id, roots=shards,
-                       aggr_root=tmp, data_files_size_in_mb=MERGED_FILE_MB)
     info = {
         "request": asdict(request), "errors": errors,
         "episodes": sum(len(m["episodes"]) for m in marks), "frames": sum(m["frames"] for m in marks),
@@ -198,9 +221,7 @@ def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks
                      "stretch": RP1M.stretch, "lookahead": F.LOOKAHEAD, "chunk_steps": RP1M.chunk_steps,
                      "gravity_compensation": True},
     }
-    (tmp / COLLECTION_FILE).write_text(json.dumps(info, indent=1))
-    (tmp / SONGS_FILE).write_text(json.dumps(song_summary(marks), indent=1))
-    swap_in(tmp, root)
+    merge_datasets(shards, root, repo_id, {Path(COLLECTION_FILE).name: info, Path(SONGS_FILE).name: song_summary(marks)})
 
 
 def song_summary(marks: list[dict]) -> dict[str, dict]:
@@ -222,11 +243,14 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             root: Path | None = None, repo_id: str = F.REPO_ID, seed: int = 0,
             workers: int | None = None, ray_address: str | None = None,
             midi_dir: Path | None = None, progress: bool = True, dart_noise: float = 0.0,
-            transpose: int = 0) -> CollectResult:
+            transpose: int = 0, learner: str | None = None, beta: float = 1.0, dagger_round: int = -1,
+            learner_sha256: str = "") -> CollectResult:
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably.
 
     `dart_noise` > 0: DART (the clean expert action is recorded as `action`, the executed noisy one
-    as `executed_action`); `transpose` > 0: later rollouts shifted by up to ± that many semitones.
+    as `executed_action`); `transpose` > 0: later rollouts shifted by up to ± that many semitones;
+    `learner` (an actor spec): a DAgger round, the learner executing on a share 1 - `beta` of the steps
+    (`learner_sha256` and `dagger_round` go into each episode's metadata).
     """
     if rollouts < 1:
         raise Rp1mError(f"--rollouts must be at least 1, got {rollouts}")
@@ -237,9 +261,14 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
     if not songs:
         raise Rp1mError("no songs to collect")
     make_actor(expert)  # a bad expert spec fails here, once, not in every worker
+    if learner:
+        make_actor(learner)
+    if not 0 <= beta <= 1:
+        raise Rp1mError(f"beta is the share of steps the expert executes, in [0, 1]; got {beta}")
     started = time.perf_counter()
     root = Path(root) if root else default_root(repo_id)
-    request = Request(list(songs), rollouts, expert, seed, float(dart_noise), int(transpose))
+    request = Request(list(songs), rollouts, expert, seed, float(dart_noise), int(transpose), learner,
+                      float(beta), int(dagger_round))
     result = CollectResult(root)
     _prepare_root(root)
     if _is_complete(root, request):
@@ -257,7 +286,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             marks[s] = json.loads((shard[s] / _SHARD_MARK).read_text())
             result.reused.append(s)
     tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None, dart_noise,
-                 transpose)
+                 transpose, learner, beta, dagger_round, learner_sha256)
              for s in songs if s not in marks}
     with progress_bar(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
         for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address):

@@ -29,7 +29,7 @@ NO_KEY = -1  # fingering entry of a finger that no key was assigned to
 EPISODE_COLUMNS = (
     "rp1m/song_id", "rp1m/piece", "rp1m/chunk", "rp1m/expert", "rp1m/seed",
     "rp1m/precision", "rp1m/recall", "rp1m/f1", "rp1m/sustain_f1", "rp1m/onset_f1",
-    "rp1m/dart_noise", "rp1m/transpose",
+    "rp1m/dart_noise", "rp1m/transpose", "rp1m/dagger_round", "rp1m/beta", "rp1m/learner",
 )
 
 
