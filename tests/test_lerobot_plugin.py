@@ -9,6 +9,7 @@ Needs the plugin installed (lerobot finds plugins by distribution name):
 """
 
 import importlib.metadata
+import json
 import os
 import re
 import subprocess
@@ -370,3 +371,30 @@ def test_lerobot_actor_rollouts_are_reproducible_from_the_seed(world, tmp_path):
     assert make_actor(f"lerobot:{folder},inference=ddim,steps=2").config.inference_steps == 2
     with pytest.raises(ActorError, match="options are"):
         make_actor(f"lerobot:{folder},temperature=2")
+
+
+def test_a_processor_step_named_by_module_path_is_refused_before_it_runs(world, tmp_path):
+    """lerobot instantiates `"class": "module.Name"` steps with the JSON's config: a crafted folder
+    naming subprocess.Popen would run a command. The actor refuses it, and nothing runs."""
+    from rp1m_bench.actors import make_actor
+    from rp1m_bench.errors import ActorError
+
+    folder = save_untrained(world, "rp1m_bc_mlp", tmp_path / "crafted")
+    make_actor(f"lerobot:{folder}")  # the honest folder loads
+    marker = tmp_path / "ran"
+    pre = json.loads((folder / "policy_preprocessor.json").read_text())
+    pre["steps"].insert(0, {"class": "subprocess.Popen", "config": {"args": ["touch", str(marker)]}})
+    (folder / "policy_preprocessor.json").write_text(json.dumps(pre))
+    with pytest.raises(ActorError, match="'subprocess.Popen', not a registered lerobot processor step"):
+        make_actor(f"lerobot:{folder}")
+    assert not marker.exists()
+    # refused before lerobot imports the named module (importing one runs its code: `this` prints)
+    pre["steps"][0] = {"class": "this.Zen"}
+    (folder / "policy_preprocessor.json").write_text(json.dumps(pre))
+    with pytest.raises(ActorError, match="'this.Zen'"):
+        make_actor(f"lerobot:{folder}")
+    assert "this" not in sys.modules
+    pre["steps"][0] = {"registry_name": "no_such_step"}
+    (folder / "policy_preprocessor.json").write_text(json.dumps(pre))
+    with pytest.raises(ActorError, match="'no_such_step', not a registered"):
+        make_actor(f"lerobot:{folder}")

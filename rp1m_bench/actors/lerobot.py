@@ -98,6 +98,34 @@ def _uses_step(processor_file: Path, registry_name: str) -> bool:
     return any(step.get("registry_name") == registry_name for step in steps)
 
 
+def check_processor_steps(folder: Path) -> None:
+    """Raises ActorError unless every step of the folder's saved pre/post-processors is one of the
+    steps registered with lerobot's `ProcessorStepRegistry` (lerobot's own, and installed plugins').
+
+    lerobot would otherwise import and instantiate a step named by its module path (`"class":
+    "module.Name"`, called with the JSON's config): data that runs code. Checked before lerobot
+    reads the files."""
+    from lerobot.processor.pipeline import ProcessorStepRegistry
+
+    known = set(ProcessorStepRegistry.list())
+    for name in (PREPROCESSOR, POSTPROCESSOR):
+        path = folder / name
+        try:
+            steps = json.loads(path.read_text()).get("steps", [])
+        except (OSError, ValueError, AttributeError) as exc:
+            raise ActorError(f"lerobot actor: {path} is not a processor config ({exc})") from None
+        if not isinstance(steps, list):
+            raise ActorError(f"lerobot actor: {path}: 'steps' is not a list")
+        for i, step in enumerate(steps):
+            registry_name = step.get("registry_name") if isinstance(step, dict) else None
+            if registry_name not in known:
+                named = step.get("class", registry_name) if isinstance(step, dict) else step
+                raise ActorError(
+                    f"lerobot actor: {path}: step {i} is {named!r}, not a registered lerobot processor step; "
+                    "steps named by a module path would be imported and run, so they are refused "
+                    f"(registered: {', '.join(sorted(known))})")
+
+
 class LerobotActor:
     """Acts with a lerobot policy checkpoint (see the module docstring)."""
 
@@ -121,6 +149,7 @@ class LerobotActor:
                 f"lerobot actor: {folder} holds a {saved_type!r} policy, which lerobot does not know "
                 "(for rp1m_* types: pip install --no-deps -e plugins/lerobot_policy_rp1m)"
             )
+        check_processor_steps(folder)
         # lerobot prints "Loading weights from local directory": keep stdout for reports (--json)
         with contextlib.redirect_stdout(sys.stderr):
             config = PreTrainedConfig.from_pretrained(folder, cli_overrides=["--device=cpu"])
