@@ -22,7 +22,7 @@ from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
-from rp1m_bench.evaluation.submission import make_submission
+from rp1m_bench.evaluation.submission import EVAL_SEED, make_submission
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.render.figures import plot_f1_vs_songs
 from rp1m_bench.train import TrainSettings, train
@@ -134,9 +134,9 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
                               overrides=budget.overrides, eval_songs=0, wandb_mode="disabled",
                               progress=settings.progress))
     inference = settings.inference(policy)
-    results = score_splits(run.out / "checkpoint", inference, seed, settings.workers, progress=settings.progress)
+    results = score_splits(run.out / "checkpoint", inference, EVAL_SEED, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
-                                 seed=seed, results=results)
+                                 results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "grid": want, "checkpoint": str(run.out / "checkpoint"),
             "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
     _write(path, cell)

@@ -321,8 +321,7 @@ def _cmd_leaderboard(args) -> int:
     from rp1m_bench import leaderboard
 
     if args.leaderboard_command == "submit":
-        data = leaderboard.make_submission(args.checkpoint, args.method, args.inference, args.seed,
-                                           args.workers, progress=True)
+        data = leaderboard.make_submission(args.checkpoint, args.method, args.inference, args.workers, progress=True)
         out = args.out or Path("leaderboard/submissions") / f"{Path(args.checkpoint).name}.json"
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(data, indent=1) + "\n")
@@ -542,7 +541,6 @@ def _add_leaderboard(sub) -> None:
     q.add_argument("checkpoint", type=Path)
     q.add_argument("--method", default=None, help="the name shown on the leaderboard")
     q.add_argument("--inference", default=None, help="diffusion only: ddpm or ddim-N")
-    q.add_argument("--seed", type=int, default=0)
     q.add_argument("--workers", type=int, default=None)
     q.add_argument("--out", type=Path, default=None)
     q = lb.add_parser("verify", help="re-score a submission's checkpoint and check every claim")

@@ -59,6 +59,16 @@ CASES = {
     "schema type": (lambda d: d["seeds"].update(train="zero"), "schema violation at seeds/train"),
     "ood overlap": (lambda d: d["training_songs"].append("midi:m3#0"), "overlap the out-of-distribution split"),
     "hash": (lambda d: d.update(checkpoint_sha256="0" * 64), "differs from the claimed"),
+    "onset": (lambda d: d["results"]["out_of_distribution"].update(
+        onset_f1=min(1.0, d["results"]["out_of_distribution"]["onset_f1"] + 0.05)), "claimed mean onset_f1"),
+    "onset per song": (lambda d: d["results"]["in_distribution"]["songs"][0].update(
+        onset_f1=0.0 if d["results"]["in_distribution"]["songs"][0]["onset_f1"] > 0.5 else 1.0),
+        "claimed onset_f1 of"),
+    "policy": (lambda d: d.update(policy="dp-t"), "policy: the submission says \"dp-t\""),
+    "fewer songs": (lambda d: d.update(training_songs=["midi:m0#0"]), "training_songs: the submission says"),
+    "config": (lambda d: d["config"].update(hidden_dims=[512, 512, 512]), "config: the submission says"),
+    "train seed": (lambda d: d["seeds"].update(train=7), "seeds/train"),
+    "dataset": (lambda d: d["dataset"].update(id="rp1m@000000000000"), "dataset/id"),
 }
 
 
@@ -193,3 +203,57 @@ def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
     benchmark.run_grid(settings)
     assert sorted(episodes_table(tmp_path / "rp1m")["song_id"]) == ["midi:m0#0", "midi:m1#0"]
     assert (tmp_path / "results" / "table.md").exists()
+
+
+def test_claims_come_from_the_checkpoint_and_the_seed_from_the_benchmark(world, tmp_path):
+    """A checkpoint trained on an OOD song, submitted with that song left off its list, is rejected;
+    listed, it is rejected as leakage. The submission's eval seed does not change what is measured."""
+    from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256
+
+    leaky = tmp_path / "leaky"
+    shutil.copytree(world["checkpoint"], leaky)
+    meta = json.loads((leaky / "policy.json").read_text())
+    meta["training_songs"].append("midi:m3#0")  # the OOD song
+    (leaky / "policy.json").write_text(json.dumps(meta))
+    data = tampered(world["submission"], lambda d: d.update(checkpoint_sha256=checkpoint_sha256(leaky)))
+    with pytest.raises(VerificationError, match="training_songs: the submission says"):
+        verify(write(tmp_path, data), leaky, workers=1, progress=False)
+    data["training_songs"] = meta["training_songs"]
+    with pytest.raises(VerificationError, match="overlap the out-of-distribution split"):
+        verify(write(tmp_path, data), leaky, workers=1, progress=False)
+    other_seed = tampered(world["submission"], lambda d: d["seeds"].update(eval=EVAL_SEED + 5))
+    measured = verify(write(tmp_path, other_seed), world["checkpoint"], workers=1, progress=False)
+    assert measured == verify(write(tmp_path, world["submission"]), world["checkpoint"], workers=1, progress=False)
+
+
+HOSTILE = ["<!--<script>", "</script><script>document.title='owned'</script>", "a | b || c", "two\nlines\r\nhere"]
+
+
+def test_any_method_name_renders_as_text(world, tmp_path):
+    board = tmp_path / "leaderboard"
+    (board / "submissions").mkdir(parents=True)
+    for i, name in enumerate(HOSTILE):
+        data = tampered(world["submission"], lambda d: d.update(method=name))
+        (board / "submissions" / f"s{i}.json").write_text(json.dumps(data))
+    readme, page, _ = render(board)
+    lines = [line for line in readme.read_text().splitlines() if line.startswith("| ")][1:]  # the data rows
+    from rp1m_bench.leaderboard.render import COLUMNS
+
+    assert len(lines) == len(HOSTILE)
+    for line in lines:
+        assert len(re.split(r"(?<!\\)\|", line)) == len(COLUMNS) + 2  # one cell per column: no pipe leaked
+    text = readme.read_text()
+    assert "<script" not in text and "<!--" not in text and "&lt;!--&lt;script&gt;" in text
+    html_text = page.read_text()
+    data = html_text.split('<script id="data" type="application/json">')[1].split("</script>")[0]
+    assert "<" not in data and sorted(r["method"] for r in json.loads(data)) == sorted(HOSTILE)
+    browser = _chromium()
+    if browser is None:
+        pytest.fail("no chromium: scripts/bootstrap.sh installs Debian's chromium for this test")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}"]
+    dom = subprocess.run([browser, *flags, "--dump-dom", f"file://{page}"], capture_output=True, text=True,
+                         timeout=120).stdout
+    assert 'data-sorted-by="ood_f1"' in dom and "owned" not in dom.split("<body")[0]  # the page's own script ran, no other
+    body = dom.split("<tbody>")[1].split("</tbody>")[0]
+    assert "&lt;!--&lt;script&gt;" in body and "&lt;/script&gt;&lt;script&gt;" in body and "a | b || c" in body

@@ -5,6 +5,7 @@ from rp1m_bench.dataset.features import FPS, REPO_ID, episode_arrays, feature_sp
 from rp1m_bench.dataset.load import (
     DatasetMissing,
     collection_info,
+    content_sha256,
     dataset_root,
     episodes_above,
     episodes_table,
@@ -14,7 +15,7 @@ from rp1m_bench.dataset.load import (
 from rp1m_bench.env import split_observation, to_observation  # the features' split, re-exported
 
 __all__ = [
-    "DEFAULT_EXPERT", "FPS", "REPO_ID", "DatasetMissing", "collect", "collection_info",
+    "DEFAULT_EXPERT", "FPS", "REPO_ID", "DatasetMissing", "collect", "collection_info", "content_sha256",
     "dataset_root", "default_root", "episode_arrays", "episodes_above", "episodes_table",
     "feature_spec", "open_dataset", "resolve_songs", "song_summary", "split_observation",
     "to_observation",

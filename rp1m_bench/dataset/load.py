@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -35,10 +36,13 @@ def open_dataset(root: Path | None = None, repo_id: str = F.REPO_ID, **kwargs):
 
 
 def check_features(root: Path) -> None:
-    """Raises when the dataset at `root` lacks the RP1M features or has other shapes."""
+    """Raises when the dataset at `root` lacks the RP1M features or has other shapes (datasets
+    collected before `executed_action` was recorded still load)."""
     info = json.loads((root / "meta" / "info.json").read_text())
     have = info.get("features", {})
     for name, spec in F.feature_spec().items():
+        if name == "executed_action" and name not in have:
+            continue
         if name not in have:
             raise Rp1mError(f"{root}: dataset has no feature {name!r}; it is not an RP1M dataset")
         if tuple(have[name]["shape"]) != tuple(spec["shape"]):
@@ -68,6 +72,18 @@ def collection_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     """Returns what the collection run was asked for and what it made."""
     path = dataset_root(root, repo_id) / COLLECTION_FILE
     return json.loads(path.read_text()) if path.exists() else {}
+
+
+def content_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | None:
+    """Returns the sha256 of a dataset's info and data files, or None when it is not on this machine."""
+    root = dataset_root(root, repo_id)
+    if not (root / "meta" / "info.json").exists():
+        return None
+    digest = hashlib.sha256()
+    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def episodes_above(threshold: float, root: Path | None = None, repo_id: str = F.REPO_ID,

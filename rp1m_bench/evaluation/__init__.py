@@ -4,6 +4,7 @@ that rolls any actor out on songs and scores it (`evaluator`)."""
 from rp1m_bench.evaluation.evaluator import (
     METRIC_KEYS,
     SPLITS,
+    SUBMITTED_METRICS,
     SongResult,
     evaluate,
     evaluate_song,
@@ -21,7 +22,7 @@ from rp1m_bench.evaluation.metrics import (
 )
 
 __all__ = [
-    "METRIC_KEYS", "SPLITS", "SongResult", "episode_metrics", "evaluate", "evaluate_song",
+    "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "episode_metrics", "evaluate", "evaluate_song",
     "key_press_f1", "mean_metrics", "onset_f1", "per_step_prf", "policy_actor_spec", "rollout_metrics",
     "score_splits", "sustain_f1",
 ]

@@ -24,6 +24,8 @@ METRIC_KEYS = (
     "onset_precision", "onset_recall", "onset_f1",
 )
 SPLITS = {"in_distribution": "id", "out_of_distribution": "ood"}  # results key -> split name
+# what a submission reports per split and per song, and verification re-measures
+SUBMITTED_METRICS = ("precision", "recall", "f1", "onset_precision", "onset_recall", "onset_f1")
 
 
 @dataclass
@@ -135,8 +137,7 @@ def score_splits(checkpoint: Path, inference: str | None, seed: int, workers: in
             raise Rp1mError(f"evaluating {checkpoint} failed on {failed[0].song}: {failed[0].error}")
         means = mean_metrics(scored)
         results[key] = {
-            "f1": means["f1"], "precision": means["precision"], "recall": means["recall"],
-            "onset_f1": means["onset_f1"],
-            "songs": [{"song": r.song, **{k: r.metrics[k] for k in ("precision", "recall", "f1")}} for r in scored],
+            **{k: means[k] for k in SUBMITTED_METRICS},
+            "songs": [{"song": r.song, **{k: r.metrics[k] for k in SUBMITTED_METRICS}} for r in scored],
         }
     return results

@@ -16,6 +16,9 @@ from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation.evaluator import score_splits
 
 SCHEMA_ID = "rp1m-leaderboard/1"
+# The benchmark's evaluation seed: every submission is scored, and verified, with episodes seeded
+# from it (`play.episode_seed(EVAL_SEED, song)`), so that nobody can try seeds and keep the best.
+EVAL_SEED = 0
 
 
 def checkpoint_sha256(folder: Path) -> str:
@@ -30,18 +33,6 @@ def checkpoint_sha256(folder: Path) -> str:
     return digest.hexdigest()
 
 
-def dataset_sha256(root: Path) -> str | None:
-    """Returns the sha256 of a dataset's info and data files, or None when it is not on this machine."""
-    root = Path(root)
-    if not (root / "meta" / "info.json").exists():
-        return None
-    digest = hashlib.sha256()
-    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
-        digest.update(str(path.relative_to(root)).encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()
-
-
 def git_version() -> str | None:
     """Returns the short commit of the code that runs, or None outside a git checkout."""
     try:
@@ -53,11 +44,12 @@ def git_version() -> str | None:
 
 
 def make_submission(checkpoint: Path, method: str | None = None, inference: str | None = None,
-                    seed: int = 0, workers: int | None = None, progress: bool = True,
-                    results: dict | None = None) -> dict:
-    """Returns a submission for a trained checkpoint, with scores from the shared evaluator.
+                    workers: int | None = None, progress: bool = True, results: dict | None = None) -> dict:
+    """Returns a submission for a trained checkpoint, with scores from the shared evaluator at the
+    benchmark's EVAL_SEED. What the checkpoint is (policy, config, training songs, dataset id and
+    content hash, training seed) is copied from its hash-covered policy.json.
 
-    `results` (what `score_splits` returned for this checkpoint, inference and seed) saves scoring again.
+    `results` (what `score_splits` returned for this checkpoint and inference at EVAL_SEED) saves scoring again.
     """
     folder = checkpoint_folder(checkpoint)
     meta = read_meta(folder)
@@ -67,12 +59,11 @@ def make_submission(checkpoint: Path, method: str | None = None, inference: str 
         "policy": meta["policy"],
         "config": meta["config"],
         "checkpoint_sha256": checkpoint_sha256(folder),
-        "dataset": {"id": meta.get("dataset", "unknown"),
-                    "content_sha256": dataset_sha256(meta["dataset_root"]) if meta.get("dataset_root") else None},
+        "dataset": {"id": meta.get("dataset", "unknown"), "content_sha256": meta.get("dataset_sha256")},
         "code_version": {"rp1m_bench": rp1m_bench.__version__, "git": git_version()},
         "training_songs": meta.get("training_songs", []),
-        "seeds": {"train": int(meta.get("seed", 0)), "eval": seed},
+        "seeds": {"train": int(meta.get("seed", 0)), "eval": EVAL_SEED},
         "inference": inference,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "results": results or score_splits(folder, inference, seed, workers, progress),
+        "results": results or score_splits(folder, inference, EVAL_SEED, workers, progress),
     }

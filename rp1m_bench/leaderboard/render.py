@@ -16,6 +16,19 @@ COLUMNS = [  # key, header, numeric
 ]
 
 
+def markdown_text(value) -> str:
+    """Returns `value` as the text of one Markdown table cell: HTML escaped (GitHub renders raw
+    HTML in Markdown), pipes escaped, line breaks as spaces."""
+    text = html.escape(" ".join(str(value).split()), quote=False)
+    return text.replace("|", "\\|")
+
+
+def script_json(data) -> str:
+    """Returns JSON that is inert inside <script type="application/json">: no `<`, `>` or `&`
+    characters, so no `</script>` or `<!--` in the data can end or change the script element."""
+    return json.dumps(data).replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
 def leaderboard_rows(folder: Path) -> list[dict]:
     """Returns one row per submission JSON in `folder/submissions`, best out-of-distribution F1 first."""
     rows = []
@@ -99,12 +112,12 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
         "|" + "|".join("---:" if num else "---" for _, _, num in COLUMNS) + "|",
     ]
     for r in rows:
-        cells = [f"{r[k]:.3f}" if num and k != "songs" else str(r[k]) for k, _, num in COLUMNS]
+        cells = [f"{r[k]:.3f}" if num and k != "songs" else markdown_text(r[k]) for k, _, num in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "![F1 against training songs](f1_vs_songs.png)", ""]
     (folder / "README.md").write_text("\n".join(lines))
     headers = "".join(f'<th data-key="{k}">{html.escape(h)}</th>' for k, h, _ in COLUMNS)
-    data = json.dumps(rows).replace("</", "<\\/")
+    data = script_json(rows)
     page = _PAGE.format(headers=headers, data=data, columns=json.dumps(COLUMNS))
     (folder / "index.html").write_text(page)
     return [folder / "README.md", folder / "index.html", png]

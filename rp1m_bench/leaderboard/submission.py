@@ -2,9 +2,13 @@
 scoring their checkpoint again.
 
 A submission is plain JSON (schema: `leaderboard/schema.json`); reading one parses JSON and
-nothing else. `verify` rejects, with the reason: a schema violation, training songs in the OOD
-split, a missing or extra song, a checkpoint that is not safetensors or whose hash differs, and any
-claimed score more than 0.005 from what the shared evaluator gives the checkpoint now.
+nothing else. What the checkpoint is comes from the checkpoint (its hash-covered policy.json), the
+evaluation seed from the benchmark (EVAL_SEED), the scores from scoring it again. `verify` rejects,
+with the reason: a schema violation; training songs, claimed or in the checkpoint, in the OOD split;
+a missing or extra song; a checkpoint that is not safetensors or whose hash differs; a policy,
+config, training songs, training seed or dataset that the checkpoint's policy.json contradicts; and
+any claimed score (key press and onset, per song and mean) more than 0.005 from what the shared
+evaluator gives the checkpoint now.
 """
 
 from __future__ import annotations
@@ -15,10 +19,10 @@ from pathlib import Path
 import jsonschema
 from safetensors import safe_open
 
-from policies.checkpoint import MODEL_FILE, checkpoint_folder
+from policies.checkpoint import MODEL_FILE, checkpoint_folder, read_meta
 from rp1m_bench.errors import Rp1mError
-from rp1m_bench.evaluation import SPLITS, score_splits
-from rp1m_bench.evaluation.submission import checkpoint_sha256
+from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
+from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256
 from rp1m_bench.music.splits import split_songs
 
 TOLERANCE = 0.005
@@ -85,25 +89,65 @@ def check_checkpoint(data: dict, checkpoint: Path) -> Path:
     return folder
 
 
-def verify(submission: Path, checkpoint: Path, workers: int | None = None, progress: bool = True) -> dict:
-    """Returns the re-measured results when the submission holds; raises VerificationError otherwise."""
-    data = read_submission(submission)
-    check_claims(data)
-    folder = check_checkpoint(data, checkpoint)
-    measured = score_splits(folder, data["inference"], data["seeds"]["eval"], workers, progress)
+def check_against_checkpoint(data: dict, folder: Path) -> None:
+    """Raises unless what the submission says the checkpoint is matches the checkpoint's own
+    hash-covered policy.json (policy, config, training songs, training seed, dataset id and content
+    hash), and unless the checkpoint's training songs stay out of the out-of-distribution split."""
+    meta = read_meta(folder)
+    claims = {
+        "policy": (data["policy"], meta.get("policy")),
+        "config": (data["config"], meta.get("config")),
+        "training_songs": (data["training_songs"], meta.get("training_songs")),
+        "seeds/train": (data["seeds"]["train"], meta.get("seed")),
+        "dataset/id": (data["dataset"]["id"], meta.get("dataset")),
+        "dataset/content_sha256": (data["dataset"]["content_sha256"], meta.get("dataset_sha256")),
+    }
+    for field, (claimed, actual) in claims.items():
+        if claimed != actual:
+            raise VerificationError(f"{field}: the submission says {_short(claimed)}, the checkpoint's policy.json "
+                                    f"says {_short(actual)}")
+    leaked = sorted(set(meta.get("training_songs", [])) & set(split_songs("ood")))
+    if leaked:
+        raise VerificationError(f"the checkpoint was trained on out-of-distribution songs: {leaked[:3]}")
+
+
+def _short(value) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def check_scores(data: dict, measured: dict) -> None:
+    """Raises when a claimed score (per song, or a split's mean) is more than TOLERANCE from the
+    re-measured one; every metric the submission claims is checked."""
     for key in SPLITS:
         claimed = {s["song"]: s for s in data["results"][key]["songs"]}
         for row in measured[key]["songs"]:
-            for metric in ("precision", "recall", "f1"):
+            for metric in SUBMITTED_METRICS:
+                if metric not in claimed[row["song"]]:
+                    continue
                 off = abs(claimed[row["song"]][metric] - row[metric])
                 if off > TOLERANCE:
                     raise VerificationError(
                         f"{key}: claimed {metric} of {row['song']} is {claimed[row['song']][metric]:.4f}, "
                         f"the checkpoint scores {row[metric]:.4f} (off by {off:.4f} > {TOLERANCE})"
                     )
-        for metric in ("precision", "recall", "f1"):
+        for metric in SUBMITTED_METRICS:
+            if metric not in data["results"][key]:
+                continue
             off = abs(data["results"][key][metric] - measured[key][metric])
             if off > TOLERANCE:
                 raise VerificationError(f"{key}: claimed mean {metric} {data['results'][key][metric]:.4f}, "
                                         f"measured {measured[key][metric]:.4f}")
+
+
+def verify(submission: Path, checkpoint: Path, workers: int | None = None, progress: bool = True) -> dict:
+    """Returns the re-measured results when the submission holds; raises VerificationError otherwise.
+
+    The checkpoint is scored at the benchmark's EVAL_SEED, whatever seed the submission names."""
+    data = read_submission(submission)
+    check_claims(data)
+    folder = check_checkpoint(data, checkpoint)
+    check_against_checkpoint(data, folder)
+    measured = score_splits(folder, data["inference"], EVAL_SEED, workers, progress)
+    check_scores(data, measured)
     return measured
