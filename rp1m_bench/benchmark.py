@@ -22,7 +22,7 @@ from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
-from rp1m_bench.evaluation.submission import EVAL_SEED, make_submission
+from rp1m_bench.evaluation.submission import EVAL_SEED, file_sha256, make_submission, verification_record
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.render.figures import plot_f1_vs_songs
 from rp1m_bench.train import TrainSettings, train
@@ -137,7 +137,8 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
     results = score_splits(run.out / "checkpoint", inference, EVAL_SEED, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
                                  results=results)
-    cell = {"policy": policy, "songs": songs, "seed": seed, "grid": want, "checkpoint": str(run.out / "checkpoint"),
+    cell = {"policy": policy, "songs": songs, "seed": seed, "eval_seed": EVAL_SEED, "grid": want,
+            "checkpoint": str(run.out / "checkpoint"),
             "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
     _write(path, cell)
     return cell
@@ -216,6 +217,27 @@ def plot(rows: list[dict], path: Path) -> Path:
     return plot_f1_vs_songs(series, path, floors)
 
 
+def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dict]) -> None:
+    """Writes each cell's leaderboard submission (`submissions/`), its verification record — the
+    scores this grid run measured when it scored the checkpoint (`verified/`) — and the floors at
+    the evaluation seed (`floors.json`), for `leaderboard render` or a copy into `leaderboard/`."""
+    for cell in cells:
+        name = f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json"
+        path = results / "submissions" / name
+        _write(path, cell["submission"])
+        record = verification_record(cell["submission"], file_sha256(path), cell["submission"]["results"],
+                                     by=f"rp1m-bench benchmark ({results})",
+                                     eval_seed=cell.get("eval_seed", cell["seed"]))  # older cells: scored at their seed
+        record["verified"] = cell["submission"].get("created", record["verified"])
+        record["code_version"] = cell["submission"]["code_version"]
+        _write(results / "verified" / name, record)
+    at_seed = [f for f in floors if f["seed"] == EVAL_SEED]
+    if at_seed:
+        actors = {f["policy"]: {"id": f["results"]["in_distribution"]["f1"], "ood": f["results"]["out_of_distribution"]["f1"]}
+                  for f in at_seed}
+        _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors})
+
+
 def run_grid(settings: GridSettings) -> dict:
     """Runs (or completes) the grid and writes table.md, table.json and f1_vs_songs.png; returns the table."""
     bad = [n for n in settings.songs if n not in subsets()]
@@ -253,9 +275,7 @@ def run_grid(settings: GridSettings) -> dict:
     cells = [c for c in cells if "grid" in c]
     rows = table_rows(cells, floors)
     settings.results.mkdir(parents=True, exist_ok=True)
-    for cell in cells:  # each cell is also a leaderboard submission for its checkpoint
-        _write(settings.results / "submissions" / f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json",
-               cell["submission"])
+    write_leaderboard_entries(settings.results, cells, floors)
     (settings.results / "table.md").write_text(markdown(rows, settings, dataset))
     # each row carries its own budget (steps, batch size, seeds, inference, overrides)
     _write(settings.results / "table.json", {"dataset": dataset, "rows": rows})

@@ -329,7 +329,7 @@ def _cmd_leaderboard(args) -> int:
                           "ood_f1": data["results"]["out_of_distribution"]["f1"]}, indent=2))
     elif args.leaderboard_command == "verify":
         try:
-            measured = leaderboard.verify(args.submission, args.checkpoint, args.workers)
+            measured = leaderboard.verify(args.submission, args.checkpoint, args.workers, records=args.records)
         except leaderboard.VerificationError as exc:
             _console(stderr=True).print(f"[red]rejected:[/red] {exc}", highlight=False, soft_wrap=True)
             return 1
@@ -547,6 +547,8 @@ def _add_leaderboard(sub) -> None:
     q.add_argument("submission", type=Path)
     q.add_argument("--checkpoint", type=Path, required=True)
     q.add_argument("--workers", type=int, default=None)
+    q.add_argument("--records", type=Path, default=None, metavar="DIR",
+                   help="write the verification record there (leaderboard/verified: what the page shows)")
     q = lb.add_parser("render", help="build leaderboard/README.md and leaderboard/index.html")
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     p.set_defaults(func=_cmd_leaderboard)

@@ -43,8 +43,12 @@ def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int =
     console.rule("4. leaderboard")
     board = out / "leaderboard"
     (board / "submissions").mkdir(parents=True, exist_ok=True)
-    for path in (out / "results" / "submissions").glob("*.json"):
-        shutil.copy(path, board / "submissions" / path.name)
+    (board / "verified").mkdir(parents=True, exist_ok=True)
+    for kind in ("submissions", "verified"):  # the submissions and the records of what the run measured
+        for path in (out / "results" / kind).glob("*.json"):
+            shutil.copy(path, board / kind / path.name)
+    if (out / "results" / "floors.json").exists():
+        shutil.copy(out / "results" / "floors.json", board / "floors.json")
     for path in render(board):
         console.print(f"wrote {path}")
     return {"collected": collected.to_json(), "rows": table["rows"], "leaderboard": str(board)}

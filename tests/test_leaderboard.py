@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import make_world
 
-from rp1m_bench.leaderboard import VerificationError, make_submission, render, verify
+from rp1m_bench.leaderboard import VerificationError, leaderboard_rows, make_submission, render, verify
 from rp1m_bench.train import TrainSettings, train
 
 
@@ -109,14 +109,26 @@ def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 
 
+def publish(board: Path, name: str, data: dict, measured: dict | None = None) -> Path:
+    """Writes a submission and a verification record of it (measured: its own claims by default)."""
+    from rp1m_bench.evaluation.submission import file_sha256, verification_record
+
+    (board / "submissions").mkdir(parents=True, exist_ok=True)
+    (board / "verified").mkdir(parents=True, exist_ok=True)
+    path = board / "submissions" / f"{name}.json"
+    path.write_text(json.dumps(data))
+    record = verification_record(data, file_sha256(path), measured or data["results"], by="test")
+    (board / "verified" / f"{name}.json").write_text(json.dumps(record))
+    return path
+
+
 def test_render_builds_a_sortable_page_in_a_real_browser(world, tmp_path):
     board = tmp_path / "leaderboard"
-    (board / "submissions").mkdir(parents=True)
     for i, f1 in enumerate((0.2, 0.6, 0.4)):
         data = tampered(world["submission"], lambda d: d.update(method=f"method {i}"))
         data["results"]["out_of_distribution"]["f1"] = f1
         data["results"]["in_distribution"]["f1"] = 1 - f1
-        (board / "submissions" / f"s{i}.json").write_text(json.dumps(data))
+        publish(board, f"s{i}", data)
     paths = render(board)
     readme = paths[0].read_text()
     assert readme.index("method 1") < readme.index("method 2") < readme.index("method 0")  # by OOD F1
@@ -231,12 +243,11 @@ HOSTILE = ["<!--<script>", "</script><script>document.title='owned'</script>", "
 
 def test_any_method_name_renders_as_text(world, tmp_path):
     board = tmp_path / "leaderboard"
-    (board / "submissions").mkdir(parents=True)
     for i, name in enumerate(HOSTILE):
-        data = tampered(world["submission"], lambda d: d.update(method=name))
-        (board / "submissions" / f"s{i}.json").write_text(json.dumps(data))
+        publish(board, f"s{i}", tampered(world["submission"], lambda d: d.update(method=name)))
     readme, page, _ = render(board)
-    lines = [line for line in readme.read_text().splitlines() if line.startswith("| ")][1:]  # the data rows
+    table = readme.read_text().split("## ")[0]  # the leaderboard's table, before the other sections
+    lines = [line for line in table.splitlines() if line.startswith("| ")][1:]  # the data rows
     from rp1m_bench.leaderboard.render import COLUMNS
 
     assert len(lines) == len(HOSTILE)
@@ -257,3 +268,42 @@ def test_any_method_name_renders_as_text(world, tmp_path):
     assert 'data-sorted-by="ood_f1"' in dom and "owned" not in dom.split("<body")[0]  # the page's own script ran, no other
     body = dom.split("<tbody>")[1].split("</tbody>")[0]
     assert "&lt;!--&lt;script&gt;" in body and "&lt;/script&gt;&lt;script&gt;" in body and "a | b || c" in body
+
+
+def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
+    """A row's numbers come from its verification record; a submission without a record of its
+    exact bytes (never verified, or edited after verification) is listed without scores; the
+    paper's Table 2 and the floors are reference rows, marked as such."""
+    board = tmp_path / "leaderboard"
+    honest = world["submission"]
+    claimed = tampered(honest, lambda d: d["results"]["out_of_distribution"].update(f1=0.99))
+    path = publish(board, "measured", claimed, measured=honest["results"])  # the record measured less
+    (board / "submissions" / "never.json").write_text(json.dumps(tampered(honest, lambda d: d.update(method="never verified"))))
+    edited = publish(board, "edited", tampered(honest, lambda d: d.update(method="edited later")))
+    edited.write_text(json.dumps(tampered(honest, lambda d: d.update(method="edited later", inference="ddpm"))))
+    (board / "floors.json").write_text(json.dumps({"source": "test", "actors": {"none": {"id": 0.05, "ood": 0.02}}}))
+    readme, page, _ = render(board)
+    text = readme.read_text()
+    table = text.split("## ")[0]
+    ood = f"{honest['results']['out_of_distribution']['f1']:.3f}"
+    assert ood in table and "0.990" not in text and path.name in json.dumps(json.loads(
+        page.read_text().split('type="application/json">')[1].split("</script>")[0]))
+    unverified = text.split("## Not verified")[1].split("## ")[0]
+    assert "never verified" in unverified and "edited later" in unverified and "never verified" not in table
+    assert "BC-MLP (paper) | ID | 0.529" in text and "as reported, not re-measured" in text and "| none | 0.050 | 0.020 |" in text
+    assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
+
+
+def test_verify_writes_the_record_the_page_shows(world, tmp_path):
+    from rp1m_bench.evaluation.submission import file_sha256
+
+    board = tmp_path / "leaderboard"
+    (board / "submissions").mkdir(parents=True)
+    path = board / "submissions" / "tiny.json"
+    path.write_text(json.dumps(world["submission"]))
+    measured = verify(path, world["checkpoint"], workers=1, progress=False, records=board / "verified")
+    record = json.loads((board / "verified" / "tiny.json").read_text())
+    assert record["submission_sha256"] == file_sha256(path) and record["results"] == measured
+    assert record["checkpoint_sha256"] == world["submission"]["checkpoint_sha256"] and record["eval_seed"] == 0
+    rows, unverified = leaderboard_rows(board)
+    assert [r["file"] for r in rows] == ["tiny.json"] and not unverified

@@ -1,7 +1,9 @@
 """A scored policy checkpoint as a leaderboard submission: plain JSON (`leaderboard/schema.json`)
 holding what the checkpoint is (its hash, config, training songs, dataset) and its scores from
-the shared evaluator on both splits. The benchmark writes one per cell; the leaderboard verifies
-and shows them."""
+the shared evaluator on both splits; and the verification record of a submission: the scores the
+evaluator measured for its checkpoint, with the code commit and the date. The benchmark writes
+both for each cell it trains and scores; `leaderboard verify` writes records for submissions from
+anyone; the leaderboard page shows only what a record measured."""
 
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ SCHEMA_ID = "rp1m-leaderboard/1"
 # The benchmark's evaluation seed: every submission is scored, and verified, with episodes seeded
 # from it (`play.episode_seed(EVAL_SEED, song)`), so that nobody can try seeds and keep the best.
 EVAL_SEED = 0
+RECORD_SCHEMA = "rp1m-verification/1"
 
 
 def checkpoint_sha256(folder: Path) -> str:
@@ -66,4 +69,23 @@ def make_submission(checkpoint: Path, method: str | None = None, inference: str 
         "inference": inference,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "results": results or score_splits(folder, inference, EVAL_SEED, workers, progress),
+    }
+
+
+def file_sha256(path: Path) -> str:
+    """Returns the sha256 of a file's bytes (a submission's, in its verification record)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def verification_record(submission: dict, submission_sha256: str, measured: dict, by: str,
+                        eval_seed: int = EVAL_SEED) -> dict:
+    """Returns the record of a verified submission: the measured scores (per song and mean, both
+    splits), the checkpoint's hash, the seed, the code that measured them and when."""
+    return {
+        "schema": RECORD_SCHEMA, "submission_sha256": submission_sha256, "method": submission["method"],
+        "policy": submission["policy"], "training_songs": len(submission["training_songs"]),
+        "checkpoint_sha256": submission["checkpoint_sha256"], "inference": submission["inference"],
+        "eval_seed": eval_seed, "results": measured, "by": by,
+        "code_version": {"rp1m_bench": rp1m_bench.__version__, "git": git_version()},
+        "verified": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }

@@ -6,6 +6,7 @@ import html
 import json
 from pathlib import Path
 
+from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
 from rp1m_bench.leaderboard.submission import read_submission
 from rp1m_bench.render.figures import plot_f1_vs_songs
 
@@ -29,20 +30,68 @@ def script_json(data) -> str:
     return json.dumps(data).replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
-def leaderboard_rows(folder: Path) -> list[dict]:
-    """Returns one row per submission JSON in `folder/submissions`, best out-of-distribution F1 first."""
-    rows = []
+RECORDS = "verified"  # the folder of verification records beside submissions/
+# RP1M (CoRL 2024), Table 2, as reported: in-distribution / out-of-distribution F1 at 12, 25, 50, 100, 150 songs
+PAPER_TABLE_2 = {
+    "BC-MLP": ((0.529, 0.315, 0.319, 0.193, 0.250), (0.079, 0.119, 0.100, 0.108, 0.187)),
+    "BeT": ((0.062, 0.080, 0.065, 0.078, 0.088), (0.094, 0.110, 0.111, 0.120, 0.125)),
+    "DP-U": ((0.539, 0.541, 0.546, 0.505, 0.454), (0.181, 0.189, 0.198, 0.215, 0.256)),
+    "DP-T": ((0.357, 0.304, 0.297, 0.301, 0.318), (0.186, 0.210, 0.230, 0.291, 0.316)),
+}
+PAPER_SONGS = (12, 25, 50, 100, 150)
+
+
+def _records(folder: Path) -> dict[str, dict]:
+    """Returns the verification records in `folder/verified`, by the sha256 of the submission they verified."""
+    out = {}
+    for path in sorted((Path(folder) / RECORDS).glob("*.json")):
+        record = json.loads(path.read_text())
+        if record.get("schema") == RECORD_SCHEMA:
+            out[record["submission_sha256"]] = record
+    return out
+
+
+def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
+    """Returns (verified rows, unverified submissions) of `folder/submissions`: a row shows what its
+    verification record measured (best out-of-distribution F1 first), never what was claimed; a
+    submission without a record of its exact bytes at the benchmark's seed is listed as unverified,
+    without scores."""
+    records = _records(folder)
+    rows, unverified = [], []
     for path in sorted((Path(folder) / "submissions").glob("*.json")):
         data = read_submission(path)
-        results = data["results"]
+        record = records.get(file_sha256(path))
+        if record is None or record["eval_seed"] != EVAL_SEED:
+            why = "no record of this file" if record is None else f"measured at seed {record['eval_seed']}"
+            unverified.append({"method": data["method"], "policy": data["policy"], "file": path.name, "why": why})
+            continue
+        measured = record["results"]
         rows.append({
             "method": data["method"], "policy": data["policy"], "songs": len(data["training_songs"]),
-            "id_f1": round(results["in_distribution"]["f1"], 4), "ood_f1": round(results["out_of_distribution"]["f1"], 4),
-            "ood_onset_f1": round(results["out_of_distribution"].get("onset_f1", float("nan")), 4),
-            "inference": data["inference"] or "-", "code": data["code_version"].get("git") or data["code_version"]["rp1m_bench"],
-            "file": path.name,
+            "id_f1": round(measured["in_distribution"]["f1"], 4), "ood_f1": round(measured["out_of_distribution"]["f1"], 4),
+            "ood_onset_f1": round(measured["out_of_distribution"].get("onset_f1", float("nan")), 4),
+            "inference": data["inference"] or "-",
+            "code": record["code_version"].get("git") or record["code_version"]["rp1m_bench"],
+            "eval_seed": record["eval_seed"], "verified": record["verified"][:10], "file": path.name,
         })
-    return sorted(rows, key=lambda r: -r["ood_f1"])
+    return sorted(rows, key=lambda r: -r["ood_f1"]), unverified
+
+
+def _reference_lines(floors: dict | None) -> list[str]:
+    lines = ["## Reference rows (not submissions)", "",
+             "Reported in the RP1M paper (Table 2), **as reported, not re-measured** here (their OOD songs are "
+             "not ours: doing nothing scores about 0.12 on theirs):", "",
+             "| policy | split | " + " | ".join(f"{n} songs" for n in PAPER_SONGS) + " |",
+             "|---|---|" + "---:|" * len(PAPER_SONGS)]
+    for policy, (id_f1, ood_f1) in PAPER_TABLE_2.items():
+        for split, values in (("ID", id_f1), ("OOD", ood_f1)):
+            lines.append(f"| {policy} (paper) | {split} | " + " | ".join(f"{v:.3f}" for v in values) + " |")
+    if floors:
+        lines += ["", "The floors, measured by the shared evaluator on our splits "
+                  f"(`{floors['source']}`):", "", "| actor | in-distribution F1 | out-of-distribution F1 |",
+                  "|---|---:|---:|"]
+        lines += [f"| {name} | {v['id']:.3f} | {v['ood']:.3f} |" for name, v in floors["actors"].items()]
+    return lines + [""]
 
 
 def plot(rows: list[dict], path: Path) -> Path:
@@ -64,10 +113,12 @@ th.sorted::after {{ content: " ▼"; }}
 </style></head>
 <body>
 <h1>rp1m-bench leaderboard</h1>
-<p>Bimanual robot piano playing: key-press F1 of each submission, re-measured by
-<code>rp1m-bench leaderboard verify</code>. Click a column to sort.</p>
+<p>Bimanual robot piano playing: key-press F1 of each submission as measured by its verification
+record (<code>rp1m-bench leaderboard verify</code>), never as claimed; episodes seeded from the
+benchmark's evaluation seed {seed}. Click a column to sort.</p>
 <table id="board"><thead><tr>{headers}</tr></thead><tbody></tbody></table>
 <p><img src="f1_vs_songs.png" alt="F1 against the number of training songs" width="720"></p>
+{extra}
 <script id="data" type="application/json">{data}</script>
 <script>
 const rows = JSON.parse(document.getElementById("data").textContent);
@@ -97,17 +148,39 @@ render((location.hash.match(/sort=(\\w+)/) || [, "ood_f1"])[1]);
 """
 
 
+HOW_TO = [
+    "## Submitting, and verifying",
+    "",
+    "- **Submit**: train a policy (`rp1m-bench train`, or any trainer that writes an rp1m checkpoint: "
+    "`model.safetensors` + `policy.json`), then `rp1m-bench leaderboard submit CHECKPOINT --method NAME` scores it "
+    "and writes the submission JSON (`schema.json`). Open a pull request adding it under `submissions/`, with a "
+    "checkpoint location anyone can fetch: a Hugging Face Hub model repo and its revision (commit hash) holding "
+    "the checkpoint folder. Checkpoints are safetensors + JSON; nothing in them is executed.",
+    "- **Verify** (maintainers): download that revision, then `rp1m-bench leaderboard verify SUBMISSION "
+    "--checkpoint DIR --records leaderboard/verified`. It checks the schema, the checkpoint's hash, that "
+    "the policy, config, training songs, training seed and dataset match the checkpoint's own policy.json, "
+    "that no training song is out-of-distribution, and re-scores the checkpoint on every song at the "
+    f"benchmark's evaluation seed ({EVAL_SEED}, whatever the submission says); every claimed score must be "
+    "within 0.005. The record it writes (measured scores, checkpoint hash, code commit, date) is what this "
+    "page shows; then `rp1m-bench leaderboard render`.",
+    "",
+]
+
+
 def render(folder: Path = Path("leaderboard")) -> list[Path]:
-    """Writes README.md, index.html and f1_vs_songs.png into `folder`; returns their paths."""
+    """Writes README.md, index.html and f1_vs_songs.png into `folder` from its verification records;
+    returns their paths."""
     folder = Path(folder)
-    rows = leaderboard_rows(folder)
+    rows, unverified = leaderboard_rows(folder)
+    floors_path = folder / "floors.json"
+    floors = json.loads(floors_path.read_text()) if floors_path.exists() else None
     png = plot(rows, folder / "f1_vs_songs.png")
     lines = [
         "# rp1m-bench leaderboard", "",
-        "Key-press F1 (RoboPianist's per-step metric) of each submission on the 12 in-distribution and 20",
-        "out-of-distribution songs, as re-measured by `rp1m-bench leaderboard verify SUBMISSION --checkpoint DIR`.",
-        "Submissions are JSON (`schema.json`) in `submissions/`; `rp1m-bench leaderboard render` builds this",
-        "page and `index.html`.", "",
+        "Key-press F1 (RoboPianist's per-step metric) on the 12 in-distribution and 20 out-of-distribution",
+        "songs, **as measured by the verification record** of each submission (`verified/`), never as claimed;",
+        f"every episode is seeded from the benchmark's evaluation seed {EVAL_SEED}.",
+        "`rp1m-bench leaderboard render` builds this page and `index.html`.", "",
         "| " + " | ".join(h for _, h, _ in COLUMNS) + " |",
         "|" + "|".join("---:" if num else "---" for _, _, num in COLUMNS) + "|",
     ]
@@ -115,9 +188,34 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
         cells = [f"{r[k]:.3f}" if num and k != "songs" else markdown_text(r[k]) for k, _, num in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "![F1 against training songs](f1_vs_songs.png)", ""]
+    if unverified:
+        lines += ["## Not verified", "", "Submissions without a verification record of their exact file at the "
+                  f"evaluation seed {EVAL_SEED}; their claimed scores are not shown.", ""]
+        lines += [f"- {markdown_text(u['method'])} ({markdown_text(u['policy'])}, `{u['file']}`): {u['why']}"
+                  for u in unverified]
+        lines.append("")
+    lines += _reference_lines(floors) + HOW_TO
     (folder / "README.md").write_text("\n".join(lines))
     headers = "".join(f'<th data-key="{k}">{html.escape(h)}</th>' for k, h, _ in COLUMNS)
-    data = script_json(rows)
-    page = _PAGE.format(headers=headers, data=data, columns=json.dumps(COLUMNS))
+    extra = ""
+    if unverified:
+        items = "".join(f"<li>{html.escape(u['method'])} ({html.escape(u['policy'])}): {html.escape(u['why'])}</li>"
+                        for u in unverified)
+        extra += f"<h2>Not verified</h2><p>No verification record; claimed scores not shown.</p><ul>{items}</ul>"
+    paper = "".join(f"<tr><td>{html.escape(policy)} (paper)</td><td>{split}</td>"
+                    + "".join(f'<td class="num">{v:.3f}</td>' for v in values) + "</tr>"
+                    for policy, (id_f1, ood_f1) in PAPER_TABLE_2.items()
+                    for split, values in (("ID", id_f1), ("OOD", ood_f1)))
+    extra += ("<h2>Reference rows (not submissions)</h2><p>RP1M paper, Table 2, <b>as reported, not re-measured</b> "
+              "(on its own OOD songs).</p><table><tr><th>policy</th><th>split</th>"
+              + "".join(f"<th>{n} songs</th>" for n in PAPER_SONGS) + f"</tr>{paper}</table>")
+    if floors:
+        extra += ("<p>Floors measured by the shared evaluator on our splits:</p><table><tr><th>actor</th>"
+                  "<th>in-distribution F1</th><th>out-of-distribution F1</th></tr>"
+                  + "".join(f'<tr><td>{html.escape(n)}</td><td class="num">{v["id"]:.3f}</td>'
+                            f'<td class="num">{v["ood"]:.3f}</td></tr>' for n, v in floors["actors"].items())
+                  + "</table>")
+    page = _PAGE.format(headers=headers, data=script_json(rows), columns=json.dumps(COLUMNS), seed=EVAL_SEED,
+                        extra=extra)
     (folder / "index.html").write_text(page)
     return [folder / "README.md", folder / "index.html", png]

@@ -22,7 +22,7 @@ from safetensors import safe_open
 from policies.checkpoint import MODEL_FILE, checkpoint_folder, read_meta
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
-from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256
+from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256, file_sha256, verification_record
 from rp1m_bench.music.splits import split_songs
 
 TOLERANCE = 0.005
@@ -140,14 +140,21 @@ def check_scores(data: dict, measured: dict) -> None:
                                         f"measured {measured[key][metric]:.4f}")
 
 
-def verify(submission: Path, checkpoint: Path, workers: int | None = None, progress: bool = True) -> dict:
+def verify(submission: Path, checkpoint: Path, workers: int | None = None, progress: bool = True,
+           records: Path | None = None) -> dict:
     """Returns the re-measured results when the submission holds; raises VerificationError otherwise.
 
-    The checkpoint is scored at the benchmark's EVAL_SEED, whatever seed the submission names."""
+    The checkpoint is scored at the benchmark's EVAL_SEED, whatever seed the submission names. With
+    `records`, the verification record is written there as `<submission name>.json` (what the
+    leaderboard page shows)."""
     data = read_submission(submission)
     check_claims(data)
     folder = check_checkpoint(data, checkpoint)
     check_against_checkpoint(data, folder)
     measured = score_splits(folder, data["inference"], EVAL_SEED, workers, progress)
     check_scores(data, measured)
+    if records is not None:
+        record = verification_record(data, file_sha256(submission), measured, by="rp1m-bench leaderboard verify")
+        Path(records).mkdir(parents=True, exist_ok=True)
+        (Path(records) / f"{Path(submission).stem}.json").write_text(json.dumps(record, indent=1) + "\n")
     return measured
