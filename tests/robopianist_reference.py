@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0):
-    """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper."""
+def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_fingering: bool = False):
+    """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper; with
+    `human_fingering`, its reward includes robopianist's own human-fingering term (the piece's labels)."""
     from mujoco_utils import composer_utils
     from robopianist import music
     from robopianist.suite.tasks import piano_with_shadow_hands
@@ -18,7 +19,7 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0):
         trim_silence=True,
         gravity_compensation=True,
         reduced_action_space=True,
-        disable_fingering_reward=True,  # the OT term is not in the 1.0.10 release
+        disable_fingering_reward=not human_fingering,  # the OT term is not in the 1.0.10 release
         disable_colorization=True,
         disable_hand_collisions=True,
         change_color_on_activation=False,

@@ -8,6 +8,7 @@ import pytest
 from conftest import make_world
 
 from rp1m_bench.dataset import episodes_table, open_dataset
+from rp1m_bench.evaluation import evaluate, mean_metrics
 from rp1m_bench.train import DaggerSettings, run_dagger
 
 
@@ -34,7 +35,8 @@ def test_rounds_label_the_policys_states_and_resume(world, tmp_path):
     assert rounds[:2] == first["rounds"] and [r["round"] for r in rounds] == [0, 1, 2]
     assert [r["beta"] for r in rounds] == [1.0, 0.5, 0.25] and [r["step"] for r in rounds] == [20, 30, 40]
     assert [r["episodes"] for r in rounds] == [3, 5, 7] and [r["labelled_episodes"] for r in rounds] == [0, 2, 4]
-    assert all(0.0 <= r[k] <= 1.0 for r in rounds for k in ("id_f1", "ood_f1"))
+    last = evaluate(f"policy:{out / 'policy'}", ["midi:m3#0"], seed=0, workers=1, progress=False)
+    assert rounds[-1]["ood_f1"] == mean_metrics(last)["f1"]  # each round's score is the evaluator's, of that round's policy
     assert json.loads((out / "dagger.json").read_text())["rounds"] == rounds and (out / "dagger.png").exists()
 
     table = episodes_table(out / "round-2" / "rp1m")

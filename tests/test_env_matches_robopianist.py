@@ -65,3 +65,16 @@ def test_metric_equals_midi_evaluation_wrapper(both):
     for key in ("precision", "recall", "f1", "sustain_precision", "sustain_recall", "sustain_f1"):
         assert mine[key] == pytest.approx(reference[key], abs=1e-9), key
     assert 0.05 < reference["f1"] < 0.95
+
+
+def test_human_fingering_reward_equals_robopianists(both):
+    """With the piece's own fingering labels, our reward (`fingering_reward="human"`) is stock
+    robopianist 1.0.10's, fingering term included, step for step on the same trajectory."""
+    _, actions, _, _, plain_rewards, _ = both
+    ours = PianoEnv(SONG, EnvConfig(fingering_reward="human"))
+    assert ours.song.has_fingering
+    _, stock_rewards, _ = stock_rollout(stock_env(human_fingering=True), actions)
+    ours.reset()
+    rewards = np.array([ours.step(a).reward for a in actions])
+    np.testing.assert_allclose(rewards, stock_rewards, rtol=0, atol=1e-12)
+    assert np.abs(stock_rewards - plain_rewards).max() > 0.05  # the term is there and moves the reward

@@ -64,7 +64,26 @@ def test_nan_and_out_of_range_actions_are_repaired_and_flagged():
     assert result.error is None and result.flagged
     assert result.nonfinite_actions == 99  # odd steps returned NaN/inf
     assert result.clipped_actions == 197
-    assert 0.0 <= result.metrics["f1"] <= 1.0
+    # the score is that of what was executed: the repaired actions, replayed, score the same
+    from rp1m_bench.music import load_song
+    from rp1m_bench.play import episode_seed, rollout, worker_env
+
+    env = worker_env()
+    env.set_song(load_song(TWINKLE))
+    executed = rollout(env, _NaNActor(), episode_seed(0, TWINKLE)).actions
+
+    class Replay:
+        name = "replay"
+
+        def reset(self, env, seed):
+            self._t = -1
+
+        def act(self, observation):
+            self._t += 1
+            return executed[self._t]
+
+    replayed = evaluate_song(Replay(), TWINKLE)
+    assert not replayed.flagged and replayed.metrics == result.metrics
 
 
 def test_a_crashing_actor_fails_its_song_and_the_run_goes_on():

@@ -7,9 +7,12 @@ import pytest
 import torch
 from torch.nn import functional as F
 
+from rp1m_bench.actors import make_actor
 from rp1m_bench.cli import main
-from rp1m_bench.evaluation import evaluate_song
+from rp1m_bench.env import PianoEnv
+from rp1m_bench.evaluation import evaluate_song, rollout_metrics
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
+from rp1m_bench.play import rollout
 from rp1m_bench.train.specialist import train_specialist
 
 SONG = "robopianist:TwinkleTwinkleRousseau#0"
@@ -35,13 +38,23 @@ def test_checkpoint_tensors_round_trip():
     np.testing.assert_array_equal(a.act(obs, deterministic=True), b.act(obs, deterministic=True))
 
 
+def _steps(agent: DroQ, start: dict) -> torch.Tensor:
+    """Returns how far the actor's and critic's weights moved from `start`, flattened."""
+    now = agent.tensors()
+    keys = [k for k in start if k.startswith(("actor.", "critic.")) and start[k].is_floating_point()]
+    return torch.cat([(now[k] - start[k]).flatten() for k in keys])
+
+
 @pytest.mark.parametrize("mode, tol", [("fp32", 1e-5), ("bf16", 2e-2)])
 def test_compiled_update_computes_the_eager_update(mode, tol):
     """torch.compile changes how the update runs, not what it computes: with the same random
-    draws (masks and noise are drawn eagerly either way) the losses and weights agree, to float32
-    rounding (and to bfloat16's, whose kernels round differently when fused)."""
+    draws (masks and noise are drawn eagerly either way) the losses agree, to float32 rounding (and
+    to bfloat16's, whose kernels round differently when fused). In fp32 the weights agree to 1e-5;
+    in bf16, where three Adam steps move each weight by at most ~1e-3 whatever the gradient, the
+    steps' directions must agree (99%+; the steps of other batches agree far less, checked too)."""
     config = {**TINY, "precision": mode}
     agents = {c: DroQ(10, 3, DroQConfig.load(overrides={**config, "compile": c}), seed=0) for c in (False, True)}
+    start = {k: v.clone() for k, v in agents[False].tensors().items()}
     g = torch.Generator().manual_seed(0)
     batches = [(torch.rand(16, 10, generator=g), torch.rand(16, 3, generator=g) * 2 - 1, torch.rand(16, generator=g),
                 torch.rand(16, 10, generator=g), torch.ones(16)) for _ in range(3)]
@@ -52,8 +65,18 @@ def test_compiled_update_computes_the_eager_update(mode, tol):
     assert not agents[True]._eager  # it did compile (else it warned and ran eagerly)
     for eager_log, compiled_log in zip(logs[False], logs[True]):
         assert compiled_log == pytest.approx(eager_log, rel=tol, abs=tol)
-    for key, value in agents[False].tensors().items():
-        torch.testing.assert_close(agents[True].tensors()[key], value, atol=tol, rtol=tol, msg=key)
+    if mode == "fp32":
+        for key, value in agents[False].tensors().items():
+            torch.testing.assert_close(agents[True].tensors()[key], value, atol=tol, rtol=tol, msg=key)
+    else:
+        eager, compiled = _steps(agents[False], start), _steps(agents[True], start)
+        other = DroQ(10, 3, DroQConfig.load(overrides={**config, "compile": False}), seed=0)
+        torch.manual_seed(1)
+        for batch in batches[::-1]:  # other batches in another order: a different update
+            other.update(*(t.roll(1, 0) for t in batch))
+        moved = (eager != 0) & (compiled != 0)
+        assert (eager.sign() == compiled.sign())[moved].float().mean() > 0.99
+        assert (eager.sign() == _steps(other, start).sign())[eager != 0].float().mean() < 0.99
     dropped = agents[False].critic.dropout_masks(16)
     assert [m.shape for m in dropped] == [(2, 16, 32)] * 2 and 0 < sum(int((m == 0).sum()) for m in dropped) < 100
 
@@ -63,7 +86,6 @@ def test_train_resume_and_seeded_repeat(tmp_path):
     first = train_specialist(SONG, 120, tmp_path / "a", config, seed=3, eval_every=120, checkpoint_every=60,
                              wandb_mode="disabled", progress=False)
     assert first.steps == 120 and first.history[-1]["step"] == 120
-    assert 0.0 <= first.history[-1]["f1"] <= 1.0
     resumed = train_specialist(SONG, 180, tmp_path / "a", config, seed=3, eval_every=60,
                                wandb_mode="disabled", progress=False)
     assert resumed.steps == 180 and [h["step"] for h in resumed.history] == [120, 180]
@@ -72,6 +94,10 @@ def test_train_resume_and_seeded_repeat(tmp_path):
     again = train_specialist(SONG, 120, tmp_path / "b", config, seed=3, eval_every=120,
                              wandb_mode="disabled", progress=False)
     assert again.history[-1] == first.history[-1]  # same seed: the same return to the last digit
+    # the F1 the trainer reports is the evaluator's, for the actor it saved
+    env = PianoEnv(SONG)
+    episode = rollout(env, make_actor(f"specialist:{tmp_path / 'b'}"), 3)
+    assert again.history[-1]["f1"] == rollout_metrics(episode)["f1"]
     result = evaluate_song(f"specialist:{tmp_path / 'a'}", SONG)
     assert result.error is None and result.steps == 197
 
@@ -123,7 +149,8 @@ def test_specialists_fan_out_over_ray(tmp_path):
                               wandb_mode="disabled", ray_address="local")
     assert set(results) == set(songs)
     for song, result in results.items():
-        assert result["steps"] == 40 and 0.0 <= result["f1"] <= 1.0, result
+        episode = rollout(PianoEnv(song), make_actor(f"specialist:{result['out']}"), 0)
+        assert result["steps"] == 40 and result["f1"] == rollout_metrics(episode)["f1"], result
 
 
 def test_sparse_dropout_matches_bernoulli_dropout():

@@ -12,6 +12,7 @@ from conftest import make_world
 from safetensors.torch import load_file
 
 from rp1m_bench.cli import main
+from rp1m_bench.evaluation import evaluate, evaluate_song, mean_metrics
 from rp1m_bench.train import TrainSettings, train
 
 SMALL = {"hidden_dims": [32]}
@@ -45,7 +46,9 @@ def test_train_writes_a_safetensors_checkpoint_and_evaluates(world, tmp_path):
     assert meta["dataset"].startswith("rp1m@") and meta["episodes"] == 2 and meta["step"] == 30
     assert len(meta["obs_normalizer"]["min"]) == 1144 and len(meta["action_normalizer"]["max"]) == 39
     final = result.history[-1]
-    assert final["eval_songs"] == 2 and 0.0 <= final["eval_f1"] <= 1.0 and not final["eval_errors"]
+    assert final["eval_songs"] == 2 and not final["eval_errors"]
+    again = evaluate(f"policy:{ckpt}", ["midi:m0#0", "midi:m1#0"], seed=0, workers=1, progress=False)
+    assert final["eval_f1"] == mean_metrics(again)["f1"]  # the evaluation the history reports is the evaluator's
     losses = [h["loss"] for h in result.history if "loss" in h]
     assert losses[-1] < losses[0]
     assert not [p for p in tmp_path.rglob("*") if p.suffix in (".pt", ".pth", ".pkl", ".ckpt")]
@@ -86,7 +89,8 @@ def test_every_policy_trains_saves_and_acts(world, tmp_path, name):
              "dp-t": {"n_layer": 1, "n_head": 2, "n_emb": 16, "inference": "ddim", "inference_steps": 3}}[name]
     result = train(settings(world, tmp_path / name, policy=name, overrides=small, steps=12, eval_songs=1,
                             eval_workers=1))
-    assert result.step == 12 and 0.0 <= result.history[-1]["eval_f1"] <= 1.0
+    again = evaluate(f"policy:{result.out}", ["midi:m0#0"], seed=0, workers=1, progress=False)
+    assert result.step == 12 and result.history[-1]["eval_f1"] == mean_metrics(again)["f1"]
     if name != "bet":  # the diffusion policies act with EMA weights, which differ from the raw ones
         raw = load_file(str(result.out / "checkpoint" / "training_state.safetensors"))
         acting = weights(result.out)
@@ -163,7 +167,7 @@ def test_eval_cli_scores_a_checkpoint(world, tmp_path, capsys):
     code = main(["eval", "--actor", f"policy:{tmp_path / 'run'}", "--songs", "midi:m0#0", "--no-floors",
                  "--workers", "1", "--json"])
     report = json.loads(capsys.readouterr().out)
-    assert code == 0 and 0.0 <= report["songs"][0]["f1"] <= 1.0
+    assert code == 0 and report["songs"][0]["f1"] == evaluate_song(f"policy:{tmp_path / 'run'}", "midi:m0#0").metrics["f1"]
 
 
 def test_a_kill_between_the_two_renames_of_a_save_resumes_from_the_last_checkpoint(world, tmp_path, monkeypatch):
