@@ -28,6 +28,7 @@ ARMS = {
     "dart-k1": ("expert", 1, 0.05, 0),
     "dart-k4": ("expert", 4, 0.05, 0),
     "dart-k4-transpose": ("expert", 4, 0.05, 6),
+    "dart-k8": ("expert", 8, 0.05, 0),
     "dart-k16": ("expert", 16, 0.05, 0),
 }
 
