@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import copy
+import json
+import sys
 import tempfile
 import time
 import warnings
@@ -21,6 +23,9 @@ from torch.nn import functional as F
 from rp1m_bench import precision
 from rp1m_bench.experts.droq.agent import DroQ, DroQConfig
 from rp1m_bench.experts.droq.networks import GaussianActor
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
 
 warnings.filterwarnings("ignore")
 
@@ -164,6 +169,13 @@ def main() -> None:
               f"{args.loop_steps} steps (one update per {c.update_interval} steps after a 200-step warm-up; {wall:.0f} s in all)")
     print(f"compiled vs eager loop: {rates['compiled'] / rates['eager']:.2f}x")
     print(f"ratio to the paper's 106 env steps/s: {rates['compiled'] / 106:.2f} (eager: {rates['eager'] / 106:.2f})")
+    out = REPO / "benchmarks" / "results" / "droq_speed.json"
+    out.write_text(json.dumps({
+        "settings": {**vars(args), "batch": b, "torch": torch.__version__, "amx": precision.cpu_has_amx()},
+        "update_ms": {"naive_fp32": naive, "fused_fp32": fused, "fused_bf16": mixed, "fused_bf16_compiled": fast},
+        "compile_s": compile_s, "update_gflop": flops / 1e9, "env_step_and_act_ms": env_ms,
+        "training_loop_env_steps_per_second": rates, "paper_env_steps_per_second": 106, **provenance()}, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

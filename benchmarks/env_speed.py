@@ -1,12 +1,14 @@
 """Control steps per second: ours vs raw MuJoCo (10 x mj_step) vs stock robopianist, one run.
 
-The three run interleaved in rounds on the same action sequence, one core, and the script prints
-medians and the ratios to raw physics. Usage: .venv/bin/python benchmarks/env_speed.py [--rounds 5]
+The three run interleaved in rounds on the same song and action sequence, one core; the script
+prints medians and the ratios to raw physics and writes benchmarks/results/env_speed.json.
+Usage: .venv/bin/python benchmarks/env_speed.py [--rounds 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -16,6 +18,8 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 warnings.filterwarnings("ignore")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
@@ -23,7 +27,8 @@ import numpy as np  # noqa: E402
 from rp1m_bench.env import EnvConfig, PianoEnv  # noqa: E402
 from rp1m_bench.env.scene import N_SUBSTEPS  # noqa: E402
 
-SONG = "music21:bach/bwv66.6#0"
+SONG = "robopianist:TwinkleTwinkleRousseau#0"  # the piece the stock robopianist env plays too
+STOCK_PIECE = "TwinkleTwinkleRousseau"
 
 
 def actions_for(env: PianoEnv, steps: int) -> np.ndarray:
@@ -70,8 +75,9 @@ def main() -> None:
     ours = PianoEnv(SONG, EnvConfig())
     actions = actions_for(ours, ours.song.n_steps)
     raw_model = ours.scene.model  # the very model our env steps
-    stock = stock_env("TwinkleTwinkleRousseau")
+    stock = stock_env(STOCK_PIECE)
     stock_actions = actions[: stock.task._notes.__len__()]
+    assert len(stock_actions) == len(actions), "ours and stock play the same song, the same steps"
     rates = {"raw": [], "ours": [], "ours (no OT)": [], "stock": []}
     no_ot = PianoEnv(SONG, EnvConfig(fingering_reward="none"), scene=ours.scene)
     for _ in range(args.rounds):
@@ -87,6 +93,12 @@ def main() -> None:
     print(f"\nratio ours/raw = {np.median(rates['ours']) / raw:.2f} (target >= 0.85); "
           f"stock/raw = {np.median(rates['stock']) / raw:.2f}; ours/stock = "
           f"{np.median(rates['ours']) / np.median(rates['stock']):.2f}")
+    out = REPO / "benchmarks" / "results" / "env_speed.json"
+    out.write_text(json.dumps({
+        "settings": {"song": SONG, "steps": len(actions), "rounds": args.rounds, "threads": 1},
+        "steps_per_second": {k: {"median": float(np.median(v)), "runs": [round(x, 1) for x in v]} for k, v in rates.items()},
+        "ratio_to_raw": {k: float(np.median(v)) / raw for k, v in rates.items()}, **provenance()}, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """Where the training-free expert loses F1: its missed and wrong key-steps, by cause.
 
 Usage: .venv/bin/python benchmarks/expert_misses.py [--songs 6] [--steps 550] [--split id]
+Writes benchmarks/results/expert_misses.json.
 
 For each due key-step the expert did not press: the plan gave it no finger; the IK left it out
 (the finger could not reach); it is in the first steps of the note (a late strike); the key was
@@ -11,6 +12,9 @@ beside a due key (within two keys) or elsewhere. Also the miss rate of each plan
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -19,6 +23,9 @@ from rp1m_bench.experts import PlannedExpert
 from rp1m_bench.music import load_song
 from rp1m_bench.music.splits import split_songs
 from rp1m_bench.play import episode_seed, rollout
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
 
 FINGERS = ("thumb", "index", "middle", "ring", "little")
 
@@ -86,6 +93,9 @@ def main() -> None:
     for name in FINGERS:
         planned, missed = total[f"{name}: planned"], total[f"{name}: missed"]
         print(f"{name + ' misses of its planned key-steps':40s} {missed:7d}  ({missed / max(planned, 1):.1%} of {planned})")
+    out = REPO / "benchmarks" / "results" / "expert_misses.json"
+    out.write_text(json.dumps({"settings": vars(args), "counts": total, **provenance()}, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """Merging collection shards: lerobot's default 100 MB data files vs ours, side by side.
 
 Usage: .venv/bin/python benchmarks/merge_speed.py SHARDS_DIR [--shards 150]
-SHARDS_DIR is a collection's `<root>.shards/` folder (e.g. runs/rp1m150.shards after
+Writes benchmarks/results/merge_speed.json. SHARDS_DIR is a collection's `<root>.shards/` folder (e.g. runs/rp1m150.shards after
 `rp1m-bench collect --songs 150 --rollouts 1 --root runs/rp1m150`). aggregate_datasets appends
 each shard by reading, concatenating and rewriting the open data file, so bigger files cost more.
 """
@@ -9,12 +9,17 @@ each shard by reading, concatenating and rewriting the open data file, so bigger
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from rp1m_bench.dataset.collect import MERGED_FILE_MB
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
 
 
 def merge_seconds(shards: list[Path], file_mb: float | None) -> tuple[float, int]:
@@ -40,6 +45,12 @@ def main() -> None:
     stock, stock_files = merge_seconds(shards, None)
     print(f"{len(shards)} shards: lerobot default files {stock:.1f} s ({stock_files} files), "
           f"{MERGED_FILE_MB:g} MB files {ours:.1f} s ({ours_files} files): {stock / ours:.2f}x")
+    out = REPO / "benchmarks" / "results" / "merge_speed.json"
+    out.write_text(json.dumps({"settings": {"shards": len(shards), "shards_dir": str(args.shards_dir),
+                                            "ours_file_mb": MERGED_FILE_MB},
+                               "lerobot_default_s": stock, "lerobot_default_files": stock_files, "ours_s": ours,
+                               "ours_files": ours_files, "speedup": stock / ours, **provenance()}, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -1,18 +1,24 @@
 """Key-press F1: our vectorized metric vs robopianist's per-step scikit-learn loop, one run.
 
-Usage: .venv/bin/python benchmarks/metric_speed.py [--episodes 20]
+Usage: .venv/bin/python benchmarks/metric_speed.py [--episodes 20]; writes benchmarks/results/metric_speed.json.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from sklearn.metrics import precision_recall_fscore_support
 
 from rp1m_bench.evaluation.metrics import key_press_f1
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
 
 warnings.filterwarnings("ignore")
 
@@ -50,6 +56,11 @@ def main() -> None:
     print(f"scikit-learn per-step loop: {t_sklearn * 1e3:9.1f} ms")
     print(f"vectorized:                 {t_ours * 1e3:9.2f} ms")
     print(f"speed-up: {t_sklearn / t_ours:.0f}x (target >= 50x); max |difference| = {diff:.1e}")
+    out = REPO / "benchmarks" / "results" / "metric_speed.json"
+    out.write_text(json.dumps({"settings": {"episodes": args.episodes, "steps": 550, "keys": 88},
+                               "sklearn_loop_ms": t_sklearn * 1e3, "vectorized_ms": t_ours * 1e3,
+                               "speedup": t_sklearn / t_ours, "max_abs_difference": diff, **provenance()}, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
