@@ -5,13 +5,18 @@ A new version is built in `staging(folder)` and swapped in with two renames (`sw
 folder.old, staging → folder; then folder.old is deleted. Killed between the renames, there is
 no folder, only folder.old; `recover(folder)`, called before a folder is read or replaced, puts
 it back. Killed while staging, the staging folder is a leftover that `recover` deletes.
+
+A single file (a cache entry, a result JSON) is written under a temporary name and renamed into
+place in one step (`write_file`): readers see the old file or the new one, never half of one.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import uuid
 from pathlib import Path
+from typing import Callable
 
 
 def staging(folder: Path) -> Path:
@@ -50,3 +55,16 @@ def swap_in(built: Path, folder: Path, between=None) -> None:
         between()
     os.replace(built, folder)
     shutil.rmtree(old, ignore_errors=True)
+
+
+def write_file(path: Path, write: Callable[[Path], None]) -> None:
+    """Writes `path` atomically: `write(tmp)` fills a temporary file beside it (unique to this
+    process and call), which one rename puts in place; a failed write leaves no temporary file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)

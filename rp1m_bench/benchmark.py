@@ -10,7 +10,6 @@ The none/random floors are scored the same way. The table is the mean over seeds
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from policies import REGISTRY
 from rp1m_bench.actors import FLOORS
+from rp1m_bench.atomic import write_file
 from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
 from rp1m_bench.errors import Rp1mError
@@ -104,10 +104,7 @@ class GridSettings:
 
 
 def _write(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    os.replace(tmp, path)
+    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=1) + "\n"))
 
 
 def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:

@@ -44,3 +44,18 @@ def test_a_kill_while_staging_leaves_the_folder_and_recover_clears_the_leftover(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
     recover(tmp_path / "nothing")  # nothing to recover: no error, nothing made
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ckpt"]
+
+
+def test_a_file_write_that_fails_keeps_the_old_file_and_leaves_nothing(tmp_path):
+    from rp1m_bench.atomic import write_file
+
+    path = tmp_path / "entry.json"
+    write_file(path, lambda tmp: tmp.write_text("old"))
+
+    def half(tmp):
+        tmp.write_text("ha")
+        raise Killed
+
+    with pytest.raises(Killed):
+        write_file(path, half)
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["entry.json"]

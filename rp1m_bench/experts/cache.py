@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import uuid
 import zipfile
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.atomic import write_file
 from rp1m_bench.experts import plan
 from rp1m_bench.music.library import cache_dir
 
@@ -103,12 +103,12 @@ def store(k: str, entry: Precompute, mode: str) -> None:
         return
     _remember(k, entry)
     if mode == "disk":
-        path = _path(k)
+        def save(tmp: Path) -> None:
+            with open(tmp, "wb") as f:  # a file object: np.savez would append .npz to a name
+                np.savez(f, **entry.arrays())
+
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.stem}-{uuid.uuid4().hex[:8]}.npz")
-            np.savez(tmp, **entry.arrays())
-            os.replace(tmp, path)
+            write_file(_path(k), save)
         except OSError:  # a read-only or full cache only costs the next run the precompute
             pass
 

@@ -11,6 +11,7 @@ from typing import Iterable
 import numpy as np
 from robopianist.music.constants import KEY_NUMBER_TO_NOTE_NAME
 
+from rp1m_bench.atomic import write_file
 from rp1m_bench.errors import SongError
 from rp1m_bench.music import goals as goals_lib
 from rp1m_bench.music import sources
@@ -133,10 +134,11 @@ def load_piece_goals(
         raise
     except Exception as exc:  # whatever a parser throws, the batch must go on without this piece
         raise SongError(piece, f"could not be turned into goals ({type(exc).__name__}: {exc})") from exc
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez_compressed(tmp, notes=goals.notes, sustain=goals.sustain, fingering=goals.fingering)
-    os.replace(tmp, path)
+    def save(tmp: Path) -> None:
+        with open(tmp, "wb") as f:  # a file object: np.savez_compressed would append .npz to a name
+            np.savez_compressed(f, notes=goals.notes, sustain=goals.sustain, fingering=goals.fingering)
+
+    write_file(path, save)
     return goals
 
 
