@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import sys
 import typing
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from lerobot.optim.schedulers import DiffuserSchedulerConfig
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 
 from policies import get_policy, make_config
+from rp1m_bench.config import configs_dir
 
 # plugin field -> project PolicyConfig field, where the names differ
 _RENAMED = {
@@ -48,6 +50,15 @@ _RENAMED = {
 }
 # project fields that lerobot-train owns instead
 _NOT_IN_POLICY_CONFIG = {"batch_size"}
+
+
+@functools.lru_cache(maxsize=None)
+def _yaml_values(project_policy: str, folder: str):
+    return make_config(project_policy)  # read once per configs folder: project_config() runs on every config made
+
+
+def _yaml_value(project_policy: str, name: str):
+    return getattr(_yaml_values(project_policy, str(configs_dir())), name)
 
 
 @dataclass
@@ -74,11 +85,10 @@ class Rp1mConfig(PreTrainedConfig):
         owns, from the project's YAML)."""
         config_class, _ = get_policy(self.project_policy)
         ours = {f.name for f in dataclasses.fields(self)}
-        yaml_values = make_config(self.project_policy)
         values = {}
         for f in dataclasses.fields(config_class):
             if f.name in _NOT_IN_POLICY_CONFIG:
-                values[f.name] = getattr(yaml_values, f.name)
+                values[f.name] = _yaml_value(self.project_policy, f.name)
             elif f.name in ours:
                 values[f.name] = getattr(self, f.name)
         for mine, theirs in _RENAMED.items():
