@@ -5,9 +5,12 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from typing import Callable, Iterator
 
 from rp1m_bench.errors import Rp1mError
+
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def init_ray(address: str):
@@ -22,12 +25,30 @@ def init_ray(address: str):
     return ray
 
 
+@contextmanager
+def _one_thread_each() -> Iterator[None]:
+    """Sets one OpenMP/BLAS thread (torch reads these too) for processes started inside, unless
+    the user set any of the counts; the calling process's environment is restored after."""
+    saved = {var: os.environ.get(var) for var in THREAD_VARS}
+    if not any(saved.values()):
+        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
+    try:
+        yield
+    finally:
+        for var, value in saved.items():
+            if value is None:
+                os.environ.pop(var, None)
+            else:
+                os.environ[var] = value
+
+
 def fan_out(fn: Callable, tasks: dict[str, tuple], workers: int | None = None,
             ray_address: str | None = None) -> Iterator[tuple[str, object]]:
     """Yields (key, fn(*args)) as each task finishes; a task that raises yields its exception.
 
-    `fn` must be importable by name (it runs in other processes). Local workers get one BLAS thread
-    each, since the workers already fill the cores.
+    `fn` must be importable by name (it runs in other processes). Local workers get one thread
+    each (OpenMP, BLAS, torch), since the workers already fill the cores; Ray gives its tasks
+    one by itself (num_cpus=1). With one worker, tasks run in this process, its threads untouched.
     """
     if not tasks:
         return
@@ -51,10 +72,9 @@ def fan_out(fn: Callable, tasks: dict[str, tuple], workers: int | None = None,
             except Exception as exc:
                 yield key, exc
         return
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(fn, *args): key for key, args in tasks.items()}
+        with _one_thread_each():  # the workers start (and inherit the environment) on submit
+            futures = {pool.submit(fn, *args): key for key, args in tasks.items()}
         for future in as_completed(futures):
             try:
                 yield futures[future], future.result()

@@ -226,7 +226,4 @@ def make_lerobot_actor(arg: str) -> LerobotActor:
     if bad:
         raise ActorError(f"lerobot actor options are name=value; got {bad}")
     options = dict(item.split("=", 1) for item in items)
-    import torch
-
-    torch.set_num_threads(1)  # evaluation workers already fill the cores
     return LerobotActor(path, options)

@@ -64,6 +64,5 @@ def make_policy_actor(arg: str) -> PolicyActor:
     unknown = set(options) - {"inference", "steps", "device"}
     if unknown:
         raise ActorError(f"policy actor options are inference=, steps=, device=; got {sorted(unknown)}")
-    torch.set_num_threads(1)  # evaluation workers already fill the cores
     steps = int(options["steps"]) if "steps" in options else None
     return PolicyActor(path, options.get("inference"), steps, options.get("device", "cpu"))

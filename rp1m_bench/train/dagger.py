@@ -19,8 +19,6 @@ import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import torch
-
 from rp1m_bench.dataset import collect, dataset_root, episodes_table
 from rp1m_bench.dataset.collect import merge_datasets
 from rp1m_bench.errors import Rp1mError
@@ -82,12 +80,10 @@ def _collect_round(settings: DaggerSettings, r: int, sources: list[Path]) -> Pat
     checkpoint = settings.out / "policy" / "checkpoint"
     learner_hash = checkpoint_sha256(checkpoint)
     round_root = settings.out / f"round-{r}" / "rp1m"
-    threads = torch.get_num_threads()  # a policy actor in this process sets one thread; training wants all
     result = collect(split_songs("train", settings.songs), settings.rollouts, settings.expert, root=round_root,
                      seed=settings.seed + r, workers=settings.workers, progress=settings.progress,
                      learner=f"policy:{checkpoint}", beta=settings.beta_of(r), dagger_round=r,
                      learner_sha256=learner_hash)
-    torch.set_num_threads(threads)
     if result.errors:
         raise Rp1mError(f"DAgger round {r}: labelling failed on {next(iter(result.errors))}: "
                         f"{next(iter(result.errors.values()))}")
