@@ -7,7 +7,8 @@ Each arm collects its dataset (`collect`, resumable) under `--runs/<arm>/rp1m`, 
 (`train`, resumable; in-distribution F1 every `--eval-every` steps for the learning curve), then
 scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
 after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
-drawn in data_recipe_12.png.
+drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for the whole pool).
+Redraw a report's figure without running anything: `--plot-only`.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ def plot(report: dict, path: Path) -> None:
     for row in report["arms"].values():
         pts = row["id_f1_by_step"]
         curve.plot([p["step"] for p in pts], [p["f1"] for p in pts], marker="o", label=row["arm"])
-    curve.set(xlabel="training steps (batch 1024)", ylabel="in-distribution F1", title="BC-MLP, 12 songs")
+    curve.set(xlabel="training steps (batch 1024)", ylabel="in-distribution F1", title=f"BC-MLP, {report['settings']['songs']} songs")
     curve.grid(alpha=0.3)
     curve.legend(frameon=False, fontsize=8)
     names = list(report["arms"])
@@ -102,8 +103,12 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
+    parser.add_argument("--plot-only", action="store_true", help="redraw --out's figure from its JSON")
     args = parser.parse_args()
     report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
+    if args.plot_only:
+        plot(report, args.out.with_suffix(".png"))
+        return
     report["settings"] = {"policy": "bc-mlp", "songs": args.songs, "steps": args.steps, "seed": args.seed,
                           "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
     for arm in args.arms:
