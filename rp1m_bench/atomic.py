@@ -1,5 +1,5 @@
 """Replacing a folder so that a kill at any moment leaves a whole one: the one mechanism behind
-policy checkpoints, specialist checkpoints and the dataset merge.
+policy checkpoints, specialist checkpoints, collection shards, conversion and the dataset merge.
 
 A new version is built in `staging(folder)` and swapped in with two renames (`swap_in`): folder →
 folder.old, staging → folder; then folder.old is deleted. Killed between the renames, there is

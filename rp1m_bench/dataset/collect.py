@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shutil
 import time
 import traceback
@@ -156,9 +155,7 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
     mark = {"song": song_id, "frames": song.n_steps * rollouts, "episodes": episodes,
             "cpu_seconds": round(time.process_time() - start, 2)}
     (tmp / _SHARD_MARK).write_text(json.dumps(mark, indent=1))
-    if final.exists():  # a partial leftover of a killed run with the same name cannot exist, but be safe
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+    swap_in(tmp, final)  # no shard is there (a finished one returned above): one rename
     return mark
 
 

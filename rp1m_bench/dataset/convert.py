@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.atomic import swap_in
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.collect import default_root
 from rp1m_bench.dataset.writer import create_writer
@@ -158,6 +159,6 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
     if episodes == 0:
         shutil.rmtree(tmp, ignore_errors=True)
         raise Rp1mError(f"{path}: no group could be converted: {errors}")
-    tmp.rename(root)
+    swap_in(tmp, root)  # nothing is there (checked above): one rename
     return {"root": str(root), "groups": len(names) - len(errors), "episodes": episodes,
             "frames": frames, "errors": errors}
