@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import tempfile
 import time
@@ -41,6 +42,8 @@ def main() -> None:
     logging.disable(logging.WARNING)
     shards = sorted(p for p in args.shards_dir.iterdir() if p.is_dir() and not p.name.startswith("."))
     shards = shards[: args.shards]
+    info = [json.loads((p / "meta" / "info.json").read_text()) for p in shards]
+    load_before = os.getloadavg()[0]
     ours, ours_files = merge_seconds(shards, MERGED_FILE_MB)
     stock, stock_files = merge_seconds(shards, None)
     print(f"{len(shards)} shards: lerobot default files {stock:.1f} s ({stock_files} files), "
@@ -48,6 +51,9 @@ def main() -> None:
     out = REPO / "benchmarks" / "results" / "merge_speed.json"
     out.write_text(json.dumps({"settings": {"shards": len(shards), "shards_dir": str(args.shards_dir),
                                             "ours_file_mb": MERGED_FILE_MB},
+                               "episodes": sum(i["total_episodes"] for i in info),
+                               "frames": sum(i["total_frames"] for i in info),
+                               "load_average_1min": {"before": load_before, "after": os.getloadavg()[0]},
                                "lerobot_default_s": stock, "lerobot_default_files": stock_files, "ours_s": ours,
                                "ours_files": ours_files, "speedup": stock / ours, **provenance()}, indent=1) + "\n")
     print(f"wrote {out}")
