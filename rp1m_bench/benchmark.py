@@ -22,15 +22,12 @@ from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
+from rp1m_bench.evaluation.paper import paper_f1
 from rp1m_bench.evaluation.submission import EVAL_SEED, file_sha256, make_submission, verification_record
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.render.figures import plot_f1_vs_songs
 from rp1m_bench.train import TrainSettings, train
 
-PAPER = {  # RP1M (CoRL 2024), Table 2: in-distribution at 12 songs, OOD at 150 songs
-    ("bc-mlp", 12, "id"): 0.529, ("bet", 12, "id"): 0.062, ("dp-u", 12, "id"): 0.539, ("dp-t", 12, "id"): 0.357,
-    ("bc-mlp", 150, "ood"): 0.187, ("bet", 150, "ood"): 0.125, ("dp-u", 150, "ood"): 0.256, ("dp-t", 150, "ood"): 0.316,
-}
 SPLIT_KEYS = {split: key for key, split in SPLITS.items()}  # "id" -> "in_distribution", ...
 
 
@@ -164,7 +161,7 @@ def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
                          "f1_std": float(np.std(f1)), "onset_f1": float(np.mean(onset)), "seeds": len(members),
                          "steps": budget.get("steps"), "batch_size": budget.get("batch_size"),
                          "inference": budget.get("inference"), "overrides": budget.get("overrides"),
-                         "paper_f1": PAPER.get((policy, songs, split))})
+                         "paper_f1": paper_f1(policy, songs, split) if songs else None})
     return rows
 
 
@@ -173,7 +170,11 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
     lines = [
         "# Multi-task benchmark (the paper's Table 2 layout)", "",
         f"Dataset: {dataset.get('episodes')} episodes, {dataset.get('frames')} frames, {dataset.get('songs')} songs "
-        f"(expert `{dataset.get('expert')}`, episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
+        f"(expert `{dataset.get('expert')}`"
+        + "".join(text.format(dataset[key]) for key, text in (
+            ("rollouts", ", {} rollouts per song"), ("dart_noise", ", DART noise {}"), ("transpose", ", transposed within ±{}"))
+            if dataset.get(key))
+        + f", episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
@@ -252,9 +253,10 @@ def run_grid(settings: GridSettings) -> dict:
             if result.errors:
                 raise Rp1mError(f"collection failed for {len(result.errors)} songs: {next(iter(result.errors.values()))}")
     table = episodes_table(settings.root)
+    request = collection_info(settings.root).get("request", {})
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
-               "f1_mean": float(table["f1"].mean()),
-               "expert": collection_info(settings.root).get("request", {}).get("expert")}
+               "f1_mean": float(table["f1"].mean()), "expert": request.get("expert"),
+               **{k: request[k] for k in ("rollouts", "dart_noise", "transpose") if k in request}}
     seeds = sorted({s for p in settings.policies for s in settings.budget(p).seeds})
     for actor in FLOORS:
         for seed in seeds:

@@ -307,3 +307,14 @@ def test_verify_writes_the_record_the_page_shows(world, tmp_path):
     assert record["checkpoint_sha256"] == world["submission"]["checkpoint_sha256"] and record["eval_seed"] == 0
     rows, unverified = leaderboard_rows(board)
     assert [r["file"] for r in rows] == ["tiny.json"] and not unverified
+
+
+def test_the_papers_table_2_is_one_table_for_the_grid_and_the_page():
+    from rp1m_bench.evaluation.paper import PAPER_TABLE_2, paper_f1
+
+    assert paper_f1("dp-u", 12, "id") == 0.539 and paper_f1("dp-t", 150, "ood") == 0.316
+    assert paper_f1("bc-mlp", 100, "id") == 0.193 and paper_f1("bet", 25, "ood") == 0.110
+    assert paper_f1("bc-mlp", 13, "id") is None and paper_f1("none", 12, "id") is None
+    from policies import REGISTRY
+
+    assert sorted(PAPER_TABLE_2) == sorted(REGISTRY)

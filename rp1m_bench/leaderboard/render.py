@@ -6,6 +6,7 @@ import html
 import json
 from pathlib import Path
 
+from rp1m_bench.evaluation.paper import PAPER_NAMES, PAPER_SONGS, PAPER_TABLE_2
 from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
 from rp1m_bench.leaderboard.submission import read_submission
 from rp1m_bench.render.figures import plot_f1_vs_songs
@@ -31,14 +32,6 @@ def script_json(data) -> str:
 
 
 RECORDS = "verified"  # the folder of verification records beside submissions/
-# RP1M (CoRL 2024), Table 2, as reported: in-distribution / out-of-distribution F1 at 12, 25, 50, 100, 150 songs
-PAPER_TABLE_2 = {
-    "BC-MLP": ((0.529, 0.315, 0.319, 0.193, 0.250), (0.079, 0.119, 0.100, 0.108, 0.187)),
-    "BeT": ((0.062, 0.080, 0.065, 0.078, 0.088), (0.094, 0.110, 0.111, 0.120, 0.125)),
-    "DP-U": ((0.539, 0.541, 0.546, 0.505, 0.454), (0.181, 0.189, 0.198, 0.215, 0.256)),
-    "DP-T": ((0.357, 0.304, 0.297, 0.301, 0.318), (0.186, 0.210, 0.230, 0.291, 0.316)),
-}
-PAPER_SONGS = (12, 25, 50, 100, 150)
 
 
 def _records(folder: Path) -> dict[str, dict]:
@@ -85,7 +78,7 @@ def _reference_lines(floors: dict | None) -> list[str]:
              "|---|---|" + "---:|" * len(PAPER_SONGS)]
     for policy, (id_f1, ood_f1) in PAPER_TABLE_2.items():
         for split, values in (("ID", id_f1), ("OOD", ood_f1)):
-            lines.append(f"| {policy} (paper) | {split} | " + " | ".join(f"{v:.3f}" for v in values) + " |")
+            lines.append(f"| {PAPER_NAMES[policy]} (paper) | {split} | " + " | ".join(f"{v:.3f}" for v in values) + " |")
     if floors:
         lines += ["", "The floors, measured by the shared evaluator on our splits "
                   f"(`{floors['source']}`):", "", "| actor | in-distribution F1 | out-of-distribution F1 |",
@@ -202,7 +195,7 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
         items = "".join(f"<li>{html.escape(u['method'])} ({html.escape(u['policy'])}): {html.escape(u['why'])}</li>"
                         for u in unverified)
         extra += f"<h2>Not verified</h2><p>No verification record; claimed scores not shown.</p><ul>{items}</ul>"
-    paper = "".join(f"<tr><td>{html.escape(policy)} (paper)</td><td>{split}</td>"
+    paper = "".join(f"<tr><td>{html.escape(PAPER_NAMES[policy])} (paper)</td><td>{split}</td>"
                     + "".join(f'<td class="num">{v:.3f}</td>' for v in values) + "</tr>"
                     for policy, (id_f1, ood_f1) in PAPER_TABLE_2.items()
                     for split, values in (("ID", id_f1), ("OOD", ood_f1)))
