@@ -8,7 +8,7 @@
 #       --policies dp-t bc-mlp --songs 150 12 --results benchmarks/results/grid_dart_k4
 bc-mlp:
   steps: 20000
-  seeds: [0]
+  seeds: [0, 1]
 dp-t:
   steps: 2000
   batch_size: 1024
