@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import sys
 import tempfile
 import time
 import warnings
@@ -22,6 +23,9 @@ from pathlib import Path
 import numpy as np
 
 warnings.filterwarnings("ignore")
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import provenance  # noqa: E402
 
 
 def episode(steps: int, seed: int) -> dict[str, np.ndarray]:
@@ -114,6 +118,7 @@ def main() -> None:
         "read_ratio": round(fast_read / stock_read, 1),
         "framestore_load_s": round(load_s, 3),
         "windows": "obs 1, actions 4 (Diffusion Policy)",
+        "settings": {k: str(v) for k, v in vars(args).items()}, **provenance(),
     }
     print(json.dumps(result, indent=2))
     args.out.parent.mkdir(parents=True, exist_ok=True)

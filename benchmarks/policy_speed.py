@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -20,6 +21,9 @@ import torch
 from policies import REGISTRY, make_config, make_policy
 from policies.normalizer import Normalizer
 from rp1m_bench import precision
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import provenance  # noqa: E402
 
 
 def build(name: str):
@@ -92,7 +96,9 @@ def main() -> None:
             print(json.dumps(rows[-1]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"threads_training": args.threads, "amx": precision.cpu_has_amx(),
-                                    "torch": torch.__version__, "rows": rows}, indent=2) + "\n")
+                                    "torch": torch.__version__, "rows": rows,
+                                    "settings": {k: str(v) for k, v in vars(args).items()}, **provenance()},
+                                   indent=2) + "\n")
 
 
 if __name__ == "__main__":
