@@ -5,8 +5,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
 from typing import Callable, Iterator
+from unittest import mock
 
 from rp1m_bench.errors import Rp1mError
 
@@ -25,21 +25,11 @@ def init_ray(address: str):
     return ray
 
 
-@contextmanager
-def _one_thread_each() -> Iterator[None]:
+def _one_thread_each():
     """Sets one OpenMP/BLAS thread (torch reads these too) for processes started inside, unless
     the user set any of the counts; the calling process's environment is restored after."""
-    saved = {var: os.environ.get(var) for var in THREAD_VARS}
-    if not any(saved.values()):
-        os.environ.update(dict.fromkeys(THREAD_VARS, "1"))
-    try:
-        yield
-    finally:
-        for var, value in saved.items():
-            if value is None:
-                os.environ.pop(var, None)
-            else:
-                os.environ[var] = value
+    user_set = any(os.environ.get(var) for var in THREAD_VARS)
+    return mock.patch.dict(os.environ, {} if user_set else dict.fromkeys(THREAD_VARS, "1"))
 
 
 def fan_out(fn: Callable, tasks: dict[str, tuple], workers: int | None = None,
