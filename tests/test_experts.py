@@ -5,6 +5,7 @@ import numpy as np
 
 from rp1m_bench.actors import make_actor
 from rp1m_bench.env import EnvConfig, PianoEnv
+from rp1m_bench.env.scene import advance
 from rp1m_bench.evaluation import evaluate_song
 from rp1m_bench.experts.kinematics import HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
@@ -318,12 +319,54 @@ def test_gated_search_simulates_a_fraction_of_the_full_search():
     assert counts["gated"] <= 1 + 8
 
 
+def test_reusing_the_searched_step_gives_the_same_bits():
+    """With reuse=on the env adopts the one-step search's simulation of the chosen controls
+    instead of simulating them again; the episode is bit for bit the one reuse=off plays, and
+    a good share of steps (where both hands kept the same candidate) are adopted."""
+    env = PianoEnv(TWINKLE)
+    episodes, adopted = {}, {}
+    for reuse in ("off", "on"):
+        episodes[reuse] = rollout(env, make_actor(f"expert:reuse={reuse}"), seed=0, keep_observations=True, max_steps=120)
+        adopted[reuse] = env.adopted_steps
+    np.testing.assert_array_equal(episodes["on"].actions, episodes["off"].actions)
+    np.testing.assert_array_equal(episodes["on"].observations, episodes["off"].observations)
+    assert adopted["off"] == 0 and adopted["on"] > 20
+
+
+def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
+    """`offer_step` is a hint: another action, or a state changed after the offer, simulates."""
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    action = (env.scene.action_low + env.scene.action_high) / 2
+
+    def offered(ctrl) -> mujoco.MjData:
+        after = mujoco.MjData(env.model)
+        mujoco.mj_copyData(after, env.model, env.data)
+        after.ctrl[env.scene.hand_actuators] = ctrl
+        advance(env.model, after)
+        return after
+
+    reference = PianoEnv(TWINKLE)
+    reference.reset()
+    for step, (offer, changed) in enumerate([(action[:-1], False), (action[:-1] + 0.01, False), (action[:-1], True)]):
+        env.offer_step(offered(offer))
+        if changed:  # pushed after the offer
+            env.data.qvel[env.scene.hand_qpos[0]] += 0.1
+            reference.data.qvel[reference.scene.hand_qpos[0]] += 0.1
+        env.step(action)
+        reference.step(action)
+        assert env.adopted_steps == 1, step
+        np.testing.assert_array_equal(env.data.qpos, reference.data.qpos)
+        np.testing.assert_array_equal(env.data.qvel, reference.data.qvel)
+
+
 def test_expert_options_are_checked():
     import pytest
 
     from rp1m_bench.errors import ActorError
 
-    for bad in ("expert:speed=2", "expert:search=sometimes", "expert:cache=forever", "expert:budget=x"):
+    for bad in ("expert:speed=2", "expert:search=sometimes", "expert:cache=forever", "expert:budget=x",
+                "expert:reuse=maybe"):
         with pytest.raises((ActorError, ValueError)):
             make_actor(bad)
 

@@ -1,12 +1,12 @@
-"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,cache=disk|memory|off]`: the
-training-free planned expert (`rp1m_bench.experts.PlannedExpert`)."""
+"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,cache=disk|memory|off,reuse=on|off]`:
+the training-free planned expert (`rp1m_bench.experts.PlannedExpert`)."""
 
 from __future__ import annotations
 
 from rp1m_bench.errors import ActorError
 from rp1m_bench.experts import PlannedExpert
 
-OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str}
+OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str, "reuse": str}
 
 
 def make_expert_actor(arg: str) -> PlannedExpert:

@@ -15,15 +15,17 @@ from rp1m_bench.env.scene import (
     ACTION_DIM,
     FINGER_NAMES,
     KEY_ACTIVATION_THRESHOLD,
-    N_SUBSTEPS,
     SUSTAIN_THRESHOLD,
     Scene,
+    advance,
     build_scene,
 )
 from rp1m_bench.music import Song, load_song
 from rp1m_bench.music.goals import NUM_KEYS
 
 FINGERING_REWARDS = ("ot", "human", "none")
+# what one control step reads besides the controls (`offer_step` checks it has not changed)
+STEP_INPUTS = int(mujoco.mjtState.mjSTATE_INTEGRATION) & ~int(mujoco.mjtState.mjSTATE_CTRL)
 
 
 @dataclass(frozen=True)
@@ -141,11 +143,12 @@ class PianoEnv(dm_env.Environment):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {action.shape}")
         m, d = self.model, self.data
         d.ctrl[self.scene.hand_actuators] = action[:-1]
-        # dm_control's "legacy" stepping: kinematics are up to date with qpos after the step.
-        mujoco.mj_step2(m, d)
-        if N_SUBSTEPS > 1:
-            mujoco.mj_step(m, d, N_SUBSTEPS - 1)
-        mujoco.mj_step1(m, d)
+        offer, self._offer = self._offer, None
+        if offer is not None and np.array_equal(d.ctrl, offer[1].ctrl) and np.array_equal(self._step_inputs(), offer[0]):
+            mujoco.mj_copyData(d, m, offer[1])  # the same step, already simulated
+            self.adopted_steps += 1
+        else:
+            advance(m, d)
         self._update_piano(float(action[-1]))
         reward = self._reward(self._goal_table[self._t])
         self._t += 1
@@ -153,6 +156,19 @@ class PianoEnv(dm_env.Environment):
         if self._t >= self.song.n_steps:
             return dm_env.truncation(reward, obs)
         return dm_env.transition(reward, obs)
+
+    def offer_step(self, after: mujoco.MjData) -> None:
+        """Offers `after`: the outcome of `scene.advance` on a copy of the current state with the
+        hand controls the next `step` may be asked for (the expert's search has simulated them).
+        The next `step` adopts it when asked for exactly those controls from an unchanged state,
+        and simulates otherwise (an action with noise, another actor's, a pushed state); either
+        way the result is the same bits. Only that next step may use it."""
+        self._offer = (self._step_inputs(), after)
+
+    def _step_inputs(self) -> np.ndarray:
+        state = np.empty(mujoco.mj_stateSize(self.model, STEP_INPUTS))
+        mujoco.mj_getState(self.model, self.data, state, STEP_INPUTS)
+        return state
 
     def observation_spec(self) -> specs.Array:
         return specs.Array((self._obs_size,), np.float64, name="observation")
@@ -201,6 +217,8 @@ class PianoEnv(dm_env.Environment):
 
     def _reset_state(self) -> None:
         self._t = 0
+        self._offer = None
+        self.adopted_steps = 0  # steps that adopted an `offer_step` instead of simulating
         self._state = np.zeros(NUM_KEYS)
         self._activation = np.zeros(NUM_KEYS, dtype=bool)
         self._sustain = 0.0

@@ -105,6 +105,16 @@ class Scene:
     hand_layout: HandLayout  # each hand's actuators by name
 
 
+def advance(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Advances `data` one control step under its current controls, as dm_control's legacy
+    stepping does (kinematics up to date with qpos afterwards). The env steps with it and the
+    expert's one-step search predicts with it, so the two give the same bits from the same state."""
+    mujoco.mj_step2(model, data)
+    if N_SUBSTEPS > 1:
+        mujoco.mj_step(model, data, N_SUBSTEPS - 1)
+    mujoco.mj_step1(model, data)
+
+
 @functools.lru_cache(maxsize=1)
 def _build_mjcf():
     from robopianist.models.arenas import stage

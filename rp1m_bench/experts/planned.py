@@ -52,13 +52,16 @@ class PlannedExpert:
 
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        search: str = "gated", budget: int = 8, cache: str = "disk",
+        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: str = "on",
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
+        if reuse not in ("on", "off"):
+            raise ValueError(f"unknown reuse {reuse!r}; known: on, off")
         self.cache = cache
+        self.reuse = reuse == "on"  # offer the search's simulated step to the env (`PianoEnv.offer_step`)
         self.refine = refine
         self.search, self.budget = search, budget
         self.horizon = horizon
@@ -121,6 +124,8 @@ class PlannedExpert:
         if self.noise > 0:
             span = self.tracker.high - self.tracker.low
             u = np.clip(u + self._rng.normal(0.0, self.noise, len(u)) * span, self.tracker.low, self.tracker.high)
+        elif self.refine and self.reuse and self.refiner.outcome is not None:
+            env.offer_step(self.refiner.outcome)
         self.tracker.applied(u)
         return np.append(u, float(env.song.sustain[min(t, end)]))
 

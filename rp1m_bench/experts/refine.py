@@ -4,7 +4,8 @@ best per hand under the step's key-press F1.
 The plan and the tracker get a finger within millimetres of its key; whether the key goes past
 the 0.5° threshold, or a neighbour goes down with it, is decided by contact details no model
 here captures. MuJoCo does: each candidate is simulated for one control step from the current
-state, and each hand keeps the candidate that scores best on its own keys.
+state, and each hand keeps the candidate that scores best on its own keys. When both hands keep
+the same candidate, its simulated step is the env's next step (`outcome`, for `offer_step`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD, N_HAND_ACTUATORS, N_SUBSTEPS, Scene
+from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD, N_HAND_ACTUATORS, Scene, advance
 
 WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
@@ -47,7 +48,9 @@ class OneStepRefiner:
         self._wrist, self._tx = layout.wrist_pitch, layout.forearm_tx
         self._flex = {f: layout.flexion(f) for f in range(5)}  # (J3, distal) per finger
         self.model = scene.model
-        self.scratch = mujoco.MjData(scene.model)
+        self._scratch: list[mujoco.MjData] = []  # one per candidate simulated this step
+        self._trials = 0
+        self.outcome: mujoco.MjData | None = None  # the kept candidate's simulated step, if both hands kept one
         self.low, self.high = scene.action_low[:-1], scene.action_high[:-1]
         self._key_max = scene.key_range[:, 1]
         self.search, self.budget = search, budget
@@ -91,12 +94,13 @@ class OneStepRefiner:
     def _simulate(self, data: mujoco.MjData, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns (key activations, key depths in [0, 1], fingertips) one step after controls u."""
         self.simulated += 1
-        m, s = self.model, self.scratch
+        if self._trials == len(self._scratch):
+            self._scratch.append(mujoco.MjData(self.model))
+        m, s = self.model, self._scratch[self._trials]
+        self._trials += 1
         mujoco.mj_copyData(s, m, data)
         s.ctrl[self.scene.hand_actuators] = u
-        mujoco.mj_step2(m, s)
-        mujoco.mj_step(m, s, N_SUBSTEPS - 1)
-        mujoco.mj_step1(m, s)
+        advance(m, s)
         angle = np.clip(s.qpos[self.scene.key_qpos], 0.0, self._key_max)
         active = np.abs(angle - self._key_max) <= KEY_ACTIVATION_THRESHOLD
         return active, angle / self._key_max, s.site_xpos[self.scene.fingertip_site].copy()
@@ -138,18 +142,20 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
-        best = [[-np.inf, None, False], [-np.inf, None, False]]  # (score, delta, settled) per hand
+        best = [[-np.inf, None, False, -1], [-np.inf, None, False, -1]]  # (score, delta, settled, trial) per hand
+        self._trials = 0
 
         def trial(delta) -> tuple:
             """Simulates u + delta; returns the outcome and whether it improved an unsettled hand."""
             outcome = self._simulate(data, np.clip(u + delta, self.low, self.high))
+            index = self._trials - 1
             improved = False
             for hand, region in enumerate(regions):
                 active, depth = outcome[0][region], outcome[1][region]
                 score, _ = _score(goal_keys[region], active, depth)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth)]
+                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth), index]
             return outcome, improved
 
         def targeted(delta, outcome):
@@ -164,6 +170,8 @@ class OneStepRefiner:
         for hand in (0, 1):
             sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
             out[sl] = np.clip(u[sl] + best[hand][1][sl], self.low[sl], self.high[sl])
+        same = best[0][3] == best[1][3]
+        self.outcome = self._scratch[best[0][3]] if same else None  # simulated with exactly `out`
         return out
 
     @staticmethod
