@@ -113,15 +113,36 @@ def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = Fal
     return out
 
 
-def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict:
-    """Trains and scores one cell (or returns it when it is already done)."""
+def recipe(dataset: dict) -> str:
+    """Returns how the dataset was collected, for method names: "4 rollouts/song, DART 0.05"."""
+    parts = [f"{dataset['rollouts']} rollout{'s' if dataset['rollouts'] != 1 else ''}/song"] if dataset.get("rollouts") else []
+    if dataset.get("dart_noise"):
+        parts.append(f"DART {dataset['dart_noise']:g}")
+    if dataset.get("transpose"):
+        parts.append(f"transposed ±{dataset['transpose']}")
+    return ", ".join(parts)
+
+
+def method_name(policy: str, songs: int, seed: int, dataset: dict | None = None) -> str:
+    """Returns a cell's leaderboard method name, e.g. "bc-mlp (12 songs, seed 0; 4 rollouts/song, DART 0.05)"."""
+    how = recipe(dataset or {})
+    return f"{policy} ({songs} songs, seed {seed}{'; ' + how if how else ''})"
+
+
+def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset: dict | None = None) -> dict:
+    """Trains and scores one cell (or returns it when it is already done: a finished cell whose
+    method name lacks the dataset's recipe gets the name, its scores untouched)."""
     path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
     budget = settings.budget(policy)
     want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
             **({"overrides": budget.overrides} if budget.overrides else {})}
+    method = method_name(policy, songs, seed, dataset)
     if path.exists():
         cell = json.loads(path.read_text())
         if cell.get("grid") == want:
+            if cell["submission"]["method"] != method:
+                cell["submission"]["method"] = method
+                _write(path, cell)
             return cell
     run = train(TrainSettings(policy=policy, songs=songs, steps=budget.steps, seed=seed, root=settings.root,
                               out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=budget.batch_size,
@@ -129,8 +150,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int) -> dict
                               progress=settings.progress))
     inference = settings.inference(policy)
     results = score_splits(run.out / "checkpoint", inference, EVAL_SEED, settings.workers, progress=settings.progress)
-    submission = make_submission(run.out, method=f"{policy} ({songs} songs, seed {seed})", inference=inference,
-                                 results=results)
+    submission = make_submission(run.out, method=method, inference=inference, results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "eval_seed": EVAL_SEED, "grid": want,
             "checkpoint": str(run.out / "checkpoint"),
             "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
@@ -266,7 +286,7 @@ def run_grid(settings: GridSettings) -> dict:
     for p in settings.policies:
         for n in settings.songs:
             for s in settings.budget(p).seeds:
-                run_cell(settings, p, n, s)
+                run_cell(settings, p, n, s, dataset)
     # the table shows every finished cell in the folder, also those of earlier runs with other budgets
     # and the floors of every seed scored so far, whichever seeds this invocation asked for
     cells = [json.loads(path.read_text()) for path in sorted((settings.results / "cells").glob("*.json"))]

@@ -174,6 +174,13 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     monkeypatch.setattr("rp1m_bench.train.train", no_training)
     again = benchmark.run_grid(settings)
     assert again["rows"] == rows
+    # method names say how the data was collected; an older cell without it gets it, scores untouched
+    method = cell["submission"]["method"]
+    assert method == benchmark.method_name("bc-mlp", 2, 0, out["dataset"]) and "rollout" in method, method
+    path = tmp_path / "results" / "cells" / "bc-mlp-2-s0.json"
+    path.write_text(json.dumps({**cell, "submission": {**cell["submission"], "method": "bc-mlp (2 songs, seed 0)"}}))
+    assert benchmark.run_grid(settings)["rows"] == rows
+    assert json.loads(path.read_text()) == cell
 
 
 def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
