@@ -141,15 +141,16 @@ def plot_f1_vs_songs(series: dict[tuple[str, str], list[tuple[int, float]]], pat
     return path
 
 
-def plot_dagger(rounds: list[dict], path: Path) -> Path:
+def plot_dagger(rounds: list[dict], path: Path, title: str = "DAgger with the training-free expert") -> Path:
     """Draws in- and out-of-distribution F1 against the DAgger round (β in the tick labels)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(5, 3.4))
+    fig, ax = plt.subplots(figsize=(5, 3.6))
     x = [r["round"] for r in rounds]
     for key, label in (("id_f1", "in-distribution"), ("ood_f1", "out-of-distribution")):
         ax.plot(x, [r.get(key) for r in rounds], marker="o", label=label)
     ax.set_xticks(x, [f"{r['round']}\nβ={r['beta']:.2g}" for r in rounds])
-    ax.set(xlabel="DAgger round", ylabel="key-press F1", title="DAgger with the training-free expert")
+    ax.set(xlabel="DAgger round", ylabel="key-press F1")
+    ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(frameon=False, fontsize=8)
     fig.tight_layout()

@@ -55,6 +55,11 @@ class DaggerSettings:
         return 1.0 if r == 0 else self.beta * self.beta_decay ** (r - 1)
 
 
+def dagger_title(settings: DaggerSettings) -> str:
+    return (f"DAgger with the training-free expert\n{settings.policy}, {settings.songs} songs, "
+            f"+{settings.steps_per_round:,} steps per round")
+
+
 def _train(settings: DaggerSettings, root: Path, steps: int):
     return train(TrainSettings(
         policy=settings.policy, songs=settings.songs, steps=steps, seed=settings.seed, root=root,
@@ -118,5 +123,5 @@ def run_dagger(settings: DaggerSettings) -> dict:
         state["rounds"].append(_record(settings, r, root, run))
         state_path.write_text(json.dumps(state, indent=1) + "\n")
         if settings.score:
-            plot_dagger(state["rounds"], out / "dagger.png")
+            plot_dagger(state["rounds"], out / "dagger.png", title=dagger_title(settings))
     return state
