@@ -35,11 +35,9 @@ def main() -> None:
         record["run_commit"] = args.commit
     args.out.write_text(json.dumps(record, indent=1) + "\n")
     from rp1m_bench.render.figures import plot_dagger
-    from rp1m_bench.train.dagger import DaggerSettings, dagger_title
+    from rp1m_bench.train.dagger import dagger_title
 
-    known = DaggerSettings.__dataclass_fields__
-    settings = DaggerSettings(**{k: v for k, v in state["settings"].items() if k in known})
-    plot_dagger(rounds, args.out.with_suffix(".png"), title=dagger_title(settings))
+    plot_dagger(rounds, args.out.with_suffix(".png"), title=dagger_title(state["settings"]))
     print(json.dumps([(r["round"], round(r["id_f1"], 3), round(r["ood_f1"], 3)) for r in rounds]))
 
 

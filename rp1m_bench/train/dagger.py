@@ -55,9 +55,10 @@ class DaggerSettings:
         return 1.0 if r == 0 else self.beta * self.beta_decay ** (r - 1)
 
 
-def dagger_title(settings: DaggerSettings) -> str:
-    return (f"DAgger with the training-free expert\n{settings.policy}, {settings.songs} songs, "
-            f"+{settings.steps_per_round:,} steps per round")
+def dagger_title(settings: dict) -> str:
+    """Returns the rounds plot's title from a run's settings (`DaggerSettings` fields, as in dagger.json)."""
+    return (f"DAgger with the training-free expert\n{settings['policy']}, {settings['songs']} songs, "
+            f"+{settings['steps_per_round']:,} steps per round")
 
 
 def _train(settings: DaggerSettings, root: Path, steps: int):
@@ -123,5 +124,5 @@ def run_dagger(settings: DaggerSettings) -> dict:
         state["rounds"].append(_record(settings, r, root, run))
         state_path.write_text(json.dumps(state, indent=1) + "\n")
         if settings.score:
-            plot_dagger(state["rounds"], out / "dagger.png", title=dagger_title(settings))
+            plot_dagger(state["rounds"], out / "dagger.png", title=dagger_title(config))
     return state
