@@ -227,6 +227,36 @@ def test_rollouts_of_a_song_reuse_its_plan_and_targets(monkeypatch, tmp_path):
     assert len(solves) == 5
 
 
+def test_restrike_postures_are_solved_once_per_song(monkeypatch, tmp_path):
+    """A restrike posture depends only on the step, the hand and its stuck fingers (the warm
+    start is the precomputed target): a later rollout of the song reuses the ones solved before
+    and plays exactly what solving them afresh plays."""
+    from rp1m_bench.experts import cache
+    from rp1m_bench.experts.planned import PlannedExpert
+
+    monkeypatch.setenv("RP1M_EXPERT_CACHE", str(tmp_path))
+    cache.clear_memory()
+    restrikes = []
+    real = PlannedExpert._solve_hand
+
+    def counted(self, t, hand, u0, skip=frozenset(), boxes=None):
+        if skip:  # the whole-song precompute solves with nothing skipped
+            restrikes.append((t, hand))
+        return real(self, t, hand, u0, skip, boxes)
+
+    monkeypatch.setattr(PlannedExpert, "_solve_hand", counted)
+    env = PianoEnv(TWINKLE)
+    spec = "expert:noise=0.08,cache={}"
+    rollout(env, make_actor(spec.format("memory")), seed=0, max_steps=150)
+    first = len(restrikes)
+    warm = rollout(env, make_actor(spec.format("memory")), seed=1, max_steps=150)
+    solved_warm = len(restrikes) - first
+    cold = rollout(env, make_actor(spec.format("off")), seed=1, max_steps=150)
+    solved_cold = len(restrikes) - first - solved_warm
+    np.testing.assert_array_equal(warm.actions, cold.actions)
+    assert first > 0 and solved_warm < solved_cold
+
+
 def test_a_corrupt_cache_entry_is_recomputed(monkeypatch, tmp_path):
     from rp1m_bench.experts import cache
     from rp1m_bench.experts.planned import PlannedExpert
@@ -331,6 +361,17 @@ def test_reusing_the_searched_step_gives_the_same_bits():
     np.testing.assert_array_equal(episodes["on"].actions, episodes["off"].actions)
     np.testing.assert_array_equal(episodes["on"].observations, episodes["off"].observations)
     assert adopted["off"] == 0 and adopted["on"] > 20
+
+
+def test_a_settled_hand_keeps_its_correction_so_more_steps_reuse_the_search():
+    """hold=on: while one hand searches, the settled hand keeps its best correction, so the
+    trial that settles the searching hand simulated exactly the chosen controls (adopted)."""
+    env = PianoEnv(TWINKLE)
+    adopted = {}
+    for hold in ("off", "on"):
+        rollout(env, make_actor(f"expert:hold={hold}"), seed=0, max_steps=120)
+        adopted[hold] = env.adopted_steps
+    assert adopted["on"] > adopted["off"]
 
 
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():

@@ -1,4 +1,4 @@
-"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,cache=disk|memory|off,reuse=on|off]`:
+"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,cache=disk|memory|off,reuse=on|off,hold=on|off]`:
 the training-free planned expert (`rp1m_bench.experts.PlannedExpert`)."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 from rp1m_bench.errors import ActorError
 from rp1m_bench.experts import PlannedExpert
 
-OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str, "reuse": str}
+OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str, "reuse": str, "hold": str}
 
 
 def make_expert_actor(arg: str) -> PlannedExpert:

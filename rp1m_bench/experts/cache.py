@@ -14,7 +14,7 @@ import hashlib
 import os
 import zipfile
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +35,9 @@ class Precompute:
     plan: plan.Plan
     targets: np.ndarray  # (T, 38) actuator targets
     skipped_keys: np.ndarray  # (T, 88) planned notes the IK left out
+    # restrike postures solved so far, {(step, hand, stuck fingers): (19,) targets}: they too
+    # depend only on the song, so later rollouts reuse them (kept in memory, not on disk)
+    restrikes: dict = field(default_factory=dict)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {"finger_of_key": self.plan.finger_of_key, "hand_y": self.plan.hand_y,

@@ -52,16 +52,20 @@ class PlannedExpert:
 
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: str = "on",
+        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: str = "on", hold: str = "on",
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-        if reuse not in ("on", "off"):
-            raise ValueError(f"unknown reuse {reuse!r}; known: on, off")
+        for name, value in (("reuse", reuse), ("hold", hold)):
+            if value not in ("on", "off"):
+                raise ValueError(f"unknown {name} {value!r}; known: on, off")
+        self.hold = hold == "on"  # the gated search keeps a settled hand's best correction
         self.cache = cache
-        self.reuse = reuse == "on"  # offer the search's simulated step to the env (`PianoEnv.offer_step`)
+        # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
+        # and restrike postures solved in earlier rollouts of the song
+        self.reuse = reuse == "on"
         self.refine = refine
         self.search, self.budget = search, budget
         self.horizon = horizon
@@ -97,11 +101,12 @@ class PlannedExpert:
             entry = cache.Precompute(self.plan, self._targets, self.skipped_keys)
             cache.store(k, entry, self.cache)
         self.plan, self._targets, self.skipped_keys = entry.plan, entry.targets, entry.skipped_keys
+        self._restrikes = entry.restrikes if self.reuse else {}
         if id(scene) not in self._trackers:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, self.search, self.budget)
+        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -158,7 +163,14 @@ class PlannedExpert:
         window = window.copy()
         for hand in {f // 5 for f in stuck}:
             sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
-            window[0, sl], _ = self._solve_hand(t, hand, window[0, sl], frozenset(stuck))
+            mine = frozenset(f for f in stuck if f // 5 == hand)
+            # the solution depends only on (t, hand, stuck fingers): the warm start is the
+            # precomputed target, so it is solved once per song (`cache.Precompute.restrikes`)
+            solved = self._restrikes.get((t, hand, mine))
+            if solved is None:
+                solved, _ = self._solve_hand(t, hand, window[0, sl], mine)
+                self._restrikes[(t, hand, mine)] = solved
+            window[0, sl] = solved
         return window
 
     def _lateral_sign(self) -> np.ndarray:

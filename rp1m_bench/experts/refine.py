@@ -40,7 +40,7 @@ class OneStepRefiner:
     correction at every step (the expert's earlier search).
     """
 
-    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8) -> None:
+    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
@@ -54,6 +54,7 @@ class OneStepRefiner:
         self.low, self.high = scene.action_low[:-1], scene.action_high[:-1]
         self._key_max = scene.key_range[:, 1]
         self.search, self.budget = search, budget
+        self.hold_settled = hold_settled and search == "gated"
         self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -144,9 +145,19 @@ class OneStepRefiner:
         planned = goal_keys & (finger_of_key >= 0)
         best = [[-np.inf, None, False, -1], [-np.inf, None, False, -1]]  # (score, delta, settled, trial) per hand
         self._trials = 0
+        simulated = []  # the correction each trial simulated
 
         def trial(delta) -> tuple:
-            """Simulates u + delta; returns the outcome and whether it improved an unsettled hand."""
+            """Simulates u + delta; returns the outcome and whether it improved an unsettled hand.
+            A hand already settled keeps its best correction (the hands do not interact within a
+            step), so the trial that settles the other hand simulates exactly the chosen controls."""
+            if self.hold_settled:
+                delta = delta.copy()
+                for hand in (0, 1):
+                    if best[hand][2]:
+                        sl = _hand_slice(hand)
+                        delta[sl] = best[hand][1][sl]
+            simulated.append(delta)
             outcome = self._simulate(data, np.clip(u + delta, self.low, self.high))
             index = self._trials - 1
             improved = False
@@ -168,10 +179,12 @@ class OneStepRefiner:
             self._search_gated(lambda: self._candidates(pressing), trial, targeted, best)
         out = u.copy()
         for hand in (0, 1):
-            sl = slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
+            sl = _hand_slice(hand)
             out[sl] = np.clip(u[sl] + best[hand][1][sl], self.low[sl], self.high[sl])
-        same = best[0][3] == best[1][3]
-        self.outcome = self._scratch[best[0][3]] if same else None  # simulated with exactly `out`
+        self.outcome = None  # a trial simulated with exactly `out`, if one was
+        for index in {best[0][3], best[1][3]}:
+            if all(np.array_equal(simulated[index][_hand_slice(h)], best[h][1][_hand_slice(h)]) for h in (0, 1)):
+                self.outcome = self._scratch[index]
         return out
 
     @staticmethod
@@ -219,6 +232,10 @@ class OneStepRefiner:
                 return
             _, improved = trial(candidates[i])
             tried, misses = tried + 1, 0 if improved else misses + 1
+
+
+def _hand_slice(hand: int) -> slice:
+    return slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
 
 
 def _settled(goal, planned, active, depth) -> bool:
