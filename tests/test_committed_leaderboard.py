@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from rp1m_bench.leaderboard import render, verify
+from rp1m_bench.leaderboard.submission import MEAN_TOLERANCE
 
 BOARD = Path(__file__).resolve().parents[1] / "leaderboard"
 DEFAULT = "bc-mlp-12-dart-k4"
@@ -21,7 +22,7 @@ def test_a_committed_submission_reverifies(tmp_path, name):
                       progress=False, records=tmp_path)
     committed = json.loads((BOARD / "verified" / f"{name}.json").read_text())
     for split in ("in_distribution", "out_of_distribution"):
-        assert abs(measured[split]["f1"] - committed["results"][split]["f1"]) <= 0.005
+        assert abs(measured[split]["f1"] - committed["results"][split]["f1"]) <= MEAN_TOLERANCE
     assert json.loads((tmp_path / f"{name}.json").read_text())["submission_sha256"] == committed["submission_sha256"]
 
 

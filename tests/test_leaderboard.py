@@ -43,6 +43,11 @@ def test_honest_submission_verifies(world, tmp_path):
     assert measured["in_distribution"]["f1"] == pytest.approx(data["results"]["in_distribution"]["f1"], abs=1e-9)
 
 
+def _off(value: float, by: float) -> float:
+    """Returns a score `by` away from value, inside [0, 1]."""
+    return value + by if value + by <= 1.0 else value - by
+
+
 def tampered(data: dict, edit) -> dict:
     out = copy.deepcopy(data)
     edit(out)
@@ -51,9 +56,9 @@ def tampered(data: dict, edit) -> dict:
 
 CASES = {
     "score": (lambda d: d["results"]["in_distribution"]["songs"][0].update(
-        f1=min(1.0, d["results"]["in_distribution"]["songs"][0]["f1"] + 0.01)), "off by"),
+        f1=_off(d["results"]["in_distribution"]["songs"][0]["f1"], 0.25)), "off by"),
     "mean": (lambda d: d["results"]["out_of_distribution"].update(
-        f1=min(1.0, d["results"]["out_of_distribution"]["f1"] + 0.02)), "claimed mean f1"),
+        f1=_off(d["results"]["out_of_distribution"]["f1"], 0.03)), "claimed mean f1"),
     "missing song": (lambda d: d["results"]["in_distribution"]["songs"].pop(1), "missing song midi:m1#0"),
     "schema": (lambda d: d.update(extra="field"), "schema violation"),
     "schema type": (lambda d: d["seeds"].update(train="zero"), "schema violation at seeds/train"),

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from rp1m_bench.evaluation.paper import PAPER_NAMES, PAPER_SONGS, PAPER_TABLE_2
 from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
-from rp1m_bench.leaderboard.submission import read_submission
+from rp1m_bench.leaderboard.submission import MEAN_TOLERANCE, SONG_TOLERANCE, read_submission
 from rp1m_bench.render.figures import plot_f1_vs_songs
 
 COLUMNS = [  # key, header, numeric
@@ -153,9 +153,11 @@ HOW_TO = [
     "--checkpoint DIR --records leaderboard/verified`. It checks the schema, the checkpoint's hash, that "
     "the policy, config, training songs, training seed and dataset match the checkpoint's own policy.json, "
     "that no training song is out-of-distribution, and re-scores the checkpoint on every song at the "
-    f"benchmark's evaluation seed ({EVAL_SEED}, whatever the submission says); every claimed score must be "
-    "within 0.005. The record it writes (measured scores, checkpoint hash, code commit, date) is what this "
-    "page shows; then `rp1m-bench leaderboard render`.",
+    f"benchmark's evaluation seed ({EVAL_SEED}, whatever the submission says); every claimed split mean must be "
+    f"within {MEAN_TOLERANCE} and every claimed song score within {SONG_TOLERANCE} of it (contacts are chaotic: "
+    "on another CPU a song re-scores to the same bits or to a nearby value). The record it writes (measured "
+    "scores, checkpoint hash, code commit, date) is what this page shows, never the claims; then "
+    "`rp1m-bench leaderboard render`.",
     "",
 ]
 

@@ -7,8 +7,11 @@ evaluation seed from the benchmark (EVAL_SEED), the scores from scoring it again
 with the reason: a schema violation; training songs, claimed or in the checkpoint, in the OOD split;
 a missing or extra song; a checkpoint that is not safetensors or whose hash differs; a policy,
 config, training songs, training seed or dataset that the checkpoint's policy.json contradicts; and
-any claimed score (key press and onset, per song and mean) more than 0.005 from what the shared
-evaluator gives the checkpoint now.
+a claimed split mean more than MEAN_TOLERANCE, or a claimed song score more than SONG_TOLERANCE, from
+what the shared evaluator gives the checkpoint now (key press and onset). Contacts are chaotic: on
+another CPU a song re-scores to the same bits or to a nearby value, so the tolerances are set from
+an honest re-score's spread (`benchmarks/rescore_spread.py`); what the page shows is always the
+verifier's own measurement, never the claim.
 """
 
 from __future__ import annotations
@@ -26,7 +29,10 @@ from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
 from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256, file_sha256, verification_record
 from rp1m_bench.music.splits import split_songs
 
-TOLERANCE = 0.005
+# An honest re-score on another CPU (Intel Xeon -> AMD EPYC) moved split means by up to 0.0081 and
+# single songs by up to 0.083 (benchmarks/results/rescore_spread.json); about 2.5x that is allowed.
+MEAN_TOLERANCE = 0.02
+SONG_TOLERANCE = 0.2
 
 
 class VerificationError(Rp1mError):
@@ -118,8 +124,8 @@ def _short(value) -> str:
 
 
 def check_scores(data: dict, measured: dict) -> None:
-    """Raises when a claimed score (per song, or a split's mean) is more than TOLERANCE from the
-    re-measured one; every metric the submission claims is checked."""
+    """Raises when a claimed song score is more than SONG_TOLERANCE, or a split's mean more than
+    MEAN_TOLERANCE, from the re-measured one; every metric the submission claims is checked."""
     for key in SPLITS:
         claimed = {s["song"]: s for s in data["results"][key]["songs"]}
         for row in measured[key]["songs"]:
@@ -127,18 +133,18 @@ def check_scores(data: dict, measured: dict) -> None:
                 if metric not in claimed[row["song"]]:
                     continue
                 off = abs(claimed[row["song"]][metric] - row[metric])
-                if off > TOLERANCE:
+                if off > SONG_TOLERANCE:
                     raise VerificationError(
                         f"{key}: claimed {metric} of {row['song']} is {claimed[row['song']][metric]:.4f}, "
-                        f"the checkpoint scores {row[metric]:.4f} (off by {off:.4f} > {TOLERANCE})"
+                        f"the checkpoint scores {row[metric]:.4f} (off by {off:.4f} > {SONG_TOLERANCE})"
                     )
         for metric in SUBMITTED_METRICS:
             if metric not in data["results"][key]:
                 continue
             off = abs(data["results"][key][metric] - measured[key][metric])
-            if off > TOLERANCE:
+            if off > MEAN_TOLERANCE:
                 raise VerificationError(f"{key}: claimed mean {metric} {data['results'][key][metric]:.4f}, "
-                                        f"measured {measured[key][metric]:.4f}")
+                                        f"measured {measured[key][metric]:.4f} (off by {off:.4f} > {MEAN_TOLERANCE})")
 
 
 def verify(submission: Path, checkpoint: Path, workers: int | None = None, progress: bool = True,
