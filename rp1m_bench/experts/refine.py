@@ -4,8 +4,9 @@ best per hand under the step's key-press F1.
 The plan and the tracker get a finger within millimetres of its key; whether the key goes past
 the 0.5° threshold, or a neighbour goes down with it, is decided by contact details no model
 here captures. MuJoCo does: each candidate is simulated for one control step from the current
-state, and each hand keeps the candidate that scores best on its own keys. When both hands keep
-the same candidate, its simulated step is the env's next step (`outcome`, for `offer_step`).
+state, and each hand keeps the candidate that scores best on its own keys. When one trial
+simulated both hands' kept corrections (the same candidate, or a settled hand holding its own
+while the other searched), that simulated step is the env's next step (`outcome`, for `offer_step`).
 """
 
 from __future__ import annotations
@@ -36,8 +37,8 @@ class OneStepRefiner:
     hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
     half-pressed neighbour), trying the corrections that most often won first; it stops when
     both hands are settled, after `budget` corrections, or after PATIENCE in a row that helped
-    neither. search="every" tries every
-    correction at every step (the expert's earlier search).
+    neither; with hold_settled, a settled hand keeps its best correction in the later trials.
+    search="every" tries every correction at every step (the expert's earlier search).
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True) -> None:
