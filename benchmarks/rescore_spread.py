@@ -22,13 +22,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
+from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits  # noqa: E402
+from rp1m_bench.evaluation.submission import EVAL_SEED  # noqa: E402
+
 
 def spread(name: str, workers: int) -> dict:
-    from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
-
     board = REPO / "leaderboard"
     claimed = json.loads((board / "submissions" / f"{name}.json").read_text())
-    measured = score_splits(board / "checkpoints" / name, claimed["inference"], 0, workers)
+    measured = score_splits(board / "checkpoints" / name, claimed["inference"], EVAL_SEED, workers)
     out = {}
     for key in SPLITS:
         songs = {s["song"]: s for s in claimed["results"][key]["songs"]}
@@ -50,7 +51,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "rescore_spread.json")
     args = parser.parse_args()
     names = args.names or sorted(p.name for p in (REPO / "leaderboard" / "checkpoints").iterdir() if p.is_dir())
-    report = {"settings": {"names": names, "workers": args.workers, "eval_seed": 0}, "checkpoints": {}}
+    report = {"settings": {"names": names, "workers": args.workers, "eval_seed": EVAL_SEED}, "checkpoints": {}}
     for name in names:
         report["checkpoints"][name] = row = spread(name, args.workers)
         for key, split in row.items():
