@@ -49,6 +49,8 @@ def run_arm(arm: str, args) -> dict:
         raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
     collect_s = time.perf_counter() - started
     table = episodes_table(root)
+    marks = root.with_name(root.name + ".shards").glob("*/rp1m_shard.json")
+    expert_cpu_s = sum(json.loads(m.read_text())["cpu_seconds"] for m in marks)  # every song's shard
     started = time.perf_counter()
     run = train(TrainSettings(policy="bc-mlp", songs=args.songs, steps=args.steps, seed=args.seed, root=root,
                               out=args.runs / arm / f"bc-mlp-s{args.seed}", eval_every=args.eval_every,
@@ -58,7 +60,8 @@ def run_arm(arm: str, args) -> dict:
     return {
         "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
-                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1)},
+                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1),
+                    "expert_cpu_s": round(expert_cpu_s, 1)},
         "train": {"steps": run.step, "batch_size": 1024, "samples_per_second": round(run.samples_per_second, 1),
                   "wall_s": round(train_s, 1)},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in run.history if "eval_f1" in h],
