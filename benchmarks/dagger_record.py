@@ -15,8 +15,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from dagger_vs_offline import expert_cpu_seconds  # noqa: E402
-from record import provenance  # noqa: E402
+from record import expert_cpu_seconds, provenance  # noqa: E402
 
 
 def main() -> None:

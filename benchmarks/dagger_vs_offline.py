@@ -21,13 +21,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import REPO, provenance  # noqa: E402
-
-
-def expert_cpu_seconds(root: Path) -> float:
-    """Returns the CPU seconds the collection's shards record (expert + simulation, per song)."""
-    shards = root.with_name(root.name + ".shards")
-    return sum(json.loads(p.read_text())["cpu_seconds"] for p in shards.glob("*/rp1m_shard.json"))
+from record import REPO, expert_cpu_seconds, provenance  # noqa: E402
 
 
 def main() -> None:

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import REPO, provenance  # noqa: E402
+from record import REPO, expert_cpu_seconds, provenance  # noqa: E402
 
 # arm -> (expert spec, rollouts per song, DART noise, transposition limit in semitones)
 ARMS = {
@@ -49,8 +49,7 @@ def run_arm(arm: str, args) -> dict:
         raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
     collect_s = time.perf_counter() - started
     table = episodes_table(root)
-    marks = root.with_name(root.name + ".shards").glob("*/rp1m_shard.json")
-    expert_cpu_s = sum(json.loads(m.read_text())["cpu_seconds"] for m in marks)  # every song's shard
+    expert_cpu_s = expert_cpu_seconds(root)
     started = time.perf_counter()
     run = train(TrainSettings(policy="bc-mlp", songs=args.songs, steps=args.steps, seed=args.seed, root=root,
                               out=args.runs / arm / f"bc-mlp-s{args.seed}", eval_every=args.eval_every,

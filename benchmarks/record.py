@@ -1,8 +1,10 @@
-"""What every benchmark result carries: the code commit, the machine and the date."""
+"""What every benchmark result carries: the code commit, the machine and the date; and the expert
+CPU time a collection recorded."""
 
 from __future__ import annotations
 
 import datetime
+import json
 import os
 import platform
 import subprocess
@@ -31,3 +33,9 @@ def provenance() -> dict:
                     "system": platform.platform()},
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
+
+
+def expert_cpu_seconds(root: Path) -> float:
+    """Returns the CPU seconds a collection's song shards record (expert + simulation, per song)."""
+    shards = Path(root).with_name(Path(root).name + ".shards")
+    return sum(json.loads(p.read_text())["cpu_seconds"] for p in shards.glob("*/rp1m_shard.json"))

@@ -406,10 +406,12 @@ def test_expert_options_are_checked():
 
     from rp1m_bench.errors import ActorError
 
-    for bad in ("expert:speed=2", "expert:search=sometimes", "expert:cache=forever", "expert:budget=x",
-                "expert:reuse=maybe"):
-        with pytest.raises((ActorError, ValueError)):
+    for bad, named in (("expert:speed=2", "speed"), ("expert:search=sometimes", "sometimes"),
+                       ("expert:cache=forever", "forever"), ("expert:budget=x", "'x'"),
+                       ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'")):
+        with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
+    assert make_actor("expert:hold=off,reuse=off").hold is False
 
 
 def test_fingertip_jacobian_matches_finite_differences():

@@ -6,7 +6,15 @@ from __future__ import annotations
 from rp1m_bench.errors import ActorError
 from rp1m_bench.experts import PlannedExpert
 
-OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str, "reuse": str, "hold": str}
+
+def _on_off(value: str) -> bool:
+    if value not in ("on", "off"):
+        raise ValueError(f"{value!r} is not on or off")
+    return value == "on"
+
+
+OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "cache": str, "reuse": _on_off,
+           "hold": _on_off}
 
 
 def make_expert_actor(arg: str) -> PlannedExpert:
@@ -20,7 +28,6 @@ def make_expert_actor(arg: str) -> PlannedExpert:
     if unknown:
         raise ActorError(f"expert options are {', '.join(k + '=' for k in OPTIONS)}; got {sorted(unknown)}")
     try:
-        values = {k: OPTIONS[k](v) for k, v in options.items()}
+        return PlannedExpert(**{k: OPTIONS[k](v) for k, v in options.items()})  # it checks cache and search
     except ValueError as exc:
         raise ActorError(f"expert options: {exc}") from None
-    return PlannedExpert(**values)

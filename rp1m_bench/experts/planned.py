@@ -52,20 +52,17 @@ class PlannedExpert:
 
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: str = "on", hold: str = "on",
+        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-        for name, value in (("reuse", reuse), ("hold", hold)):
-            if value not in ("on", "off"):
-                raise ValueError(f"unknown {name} {value!r}; known: on, off")
-        self.hold = hold == "on"  # the gated search keeps a settled hand's best correction
+        self.hold = hold  # the gated search keeps a settled hand's best correction
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
         # and restrike postures solved in earlier rollouts of the song
-        self.reuse = reuse == "on"
+        self.reuse = reuse
         self.refine = refine
         self.search, self.budget = search, budget
         self.horizon = horizon
