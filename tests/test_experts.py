@@ -374,6 +374,18 @@ def test_a_settled_hand_keeps_its_correction_so_more_steps_reuse_the_search():
     assert adopted["on"] > adopted["off"]
 
 
+def test_a_laxer_firmness_settles_hands_sooner():
+    """firm=F: a hand whose press is at least F firm and clean settles; firm=0 settles every hand
+    that plays its keys right, so the search simulates fewer candidates than at the default."""
+    env = PianoEnv(TWINKLE)
+    simulated = {}
+    for firm in ("0.95", "0"):
+        expert = make_actor(f"expert:firm={firm}")
+        rollout(env, expert, seed=0, max_steps=120)
+        simulated[firm] = expert.refiner.simulated
+    assert simulated["0"] < simulated["0.95"]
+
+
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
     """`offer_step` is a hint: another action, or a state changed after the offer, simulates."""
     env = PianoEnv(TWINKLE)

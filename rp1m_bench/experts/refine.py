@@ -41,7 +41,8 @@ class OneStepRefiner:
     search="every" tries every correction at every step (the expert's earlier search).
     """
 
-    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True) -> None:
+    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
+                 firm: float | None = None) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
@@ -56,6 +57,7 @@ class OneStepRefiner:
         self._key_max = scene.key_range[:, 1]
         self.search, self.budget = search, budget
         self.hold_settled = hold_settled and search == "gated"
+        self.firm = FINE_SHAPING if firm is None else firm  # how firm and clean a press settles its hand
         self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -167,7 +169,7 @@ class OneStepRefiner:
                 score, _ = _score(goal_keys[region], active, depth)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth), index]
+                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm), index]
             return outcome, improved
 
         def targeted(delta, outcome):
@@ -239,15 +241,15 @@ def _hand_slice(hand: int) -> slice:
     return slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
 
 
-def _settled(goal, planned, active, depth) -> bool:
+def _settled(goal, planned, active, depth, firm_enough: float = FINE_SHAPING) -> bool:
     """Returns True when one hand's outcome needs no search: every planned due key down, no key
     down that is not due, and the press firm and clean (mean depth of the planned keys minus the
-    deepest key not due at least FINE_SHAPING). A due key with no finger in the plan cannot be
+    deepest key not due at least `firm_enough`, FINE_SHAPING by default). A due key with no finger in the plan cannot be
     fixed by a correction and does not count."""
     if np.any(planned & ~active) or np.any(active & ~goal):
         return False
     firm = depth[planned].mean() if planned.any() else 1.0
-    return firm - (depth[~goal].max() if (~goal).any() else 0.0) >= FINE_SHAPING
+    return firm - (depth[~goal].max() if (~goal).any() else 0.0) >= firm_enough
 
 
 def _score(goal: np.ndarray, active: np.ndarray, depth: np.ndarray) -> tuple[float, float]:
