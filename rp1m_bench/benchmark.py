@@ -19,7 +19,14 @@ from policies import REGISTRY
 from rp1m_bench.actors import FLOORS
 from rp1m_bench.atomic import write_file
 from rp1m_bench.config import locked, read_yaml
-from rp1m_bench.dataset import DatasetMissing, collect, collection_info, dataset_root, episodes_table
+from rp1m_bench.dataset import (
+    DatasetMissing,
+    collect,
+    collection_info,
+    content_sha256,
+    dataset_root,
+    episodes_table,
+)
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
 from rp1m_bench.evaluation.paper import paper_f1
@@ -256,6 +263,18 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
         _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors})
 
 
+def _check_one_dataset(results: Path, sha256: str | None, root: Path | None) -> None:
+    """Raises when a finished cell in the results folder was trained on another dataset than the
+    one at `root` (its submission's dataset hash differs): the table describes one dataset, and
+    a finished cell is reused, not retrained. Cells without a recorded hash are not checked."""
+    for path in sorted((results / "cells").glob("*.json")):
+        cell = json.loads(path.read_text())
+        theirs = cell.get("submission", {}).get("dataset", {}).get("content_sha256")
+        if theirs and sha256 and theirs != sha256:
+            raise Rp1mError(f"{path} was trained on dataset {theirs[:12]}, but {dataset_root(root)} holds "
+                            f"{sha256[:12]}: a table describes one dataset; use another --results folder")
+
+
 def run_grid(settings: GridSettings) -> dict:
     """Runs (or completes) the grid and writes table.md, table.json and f1_vs_songs.png; returns the table."""
     bad = [n for n in settings.songs if n not in subsets()]
@@ -277,6 +296,8 @@ def run_grid(settings: GridSettings) -> dict:
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
                "f1_mean": float(table["f1"].mean()), "expert": request.get("expert"),
                **{k: request[k] for k in ("rollouts", "dart_noise", "transpose") if k in request}}
+    dataset["content_sha256"] = content_sha256(settings.root)
+    _check_one_dataset(settings.results, dataset["content_sha256"], settings.root)
     seeds = sorted({s for p in settings.policies for s in settings.budget(p).seeds})
     for actor in FLOORS:
         for seed in seeds:

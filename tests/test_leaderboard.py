@@ -155,6 +155,7 @@ def test_render_builds_a_sortable_page_in_a_real_browser(world, tmp_path):
 
 def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path, monkeypatch):
     from rp1m_bench import benchmark
+    from rp1m_bench.errors import Rp1mError
 
     settings = benchmark.GridSettings(policies=["bc-mlp"], songs=[2, 3], steps=3, root=world["root"], runs=tmp_path / "runs",
                                  results=tmp_path / "results", batch_size=16, workers=1, progress=False)
@@ -186,6 +187,11 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     path.write_text(json.dumps({**cell, "submission": {**cell["submission"], "method": "bc-mlp (2 songs, seed 0)"}}))
     assert benchmark.run_grid(settings)["rows"] == rows
     assert json.loads(path.read_text()) == cell
+    # a finished cell of another dataset is neither reused nor mixed into this dataset's table
+    other = {**cell["submission"], "dataset": {**cell["submission"]["dataset"], "content_sha256": "f" * 64}}
+    path.write_text(json.dumps({**cell, "submission": other}))
+    with pytest.raises(Rp1mError, match=r"bc-mlp-2-s0.json was trained on dataset ffffffffffff, but .* holds"):
+        benchmark.run_grid(settings)
 
 
 def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
