@@ -92,7 +92,7 @@ def compare_records(dagger_path: Path, recipe_path: Path, round0_path: Path | No
     # the round-0 collection's expert time, when its record has it; else at most its wall time on
     # both cores (an upper bound: the merge and idle tail are in it)
     round0_cpu = round0.get("expert_cpu_s")
-    round0_bound = None if round0_cpu is not None or "collect_wall_s" not in round0 else round(2 * round0["collect_wall_s"], 1)
+    round0_bound = round(2 * round0["collect_wall_s"], 1) if round0_cpu is None and "collect_wall_s" in round0 else None
     curve = {p["step"]: p["f1"] for p in offline["id_f1_by_step"]}
     out = {
         "dagger": {"record": dagger_path.name, "rounds": rounds, "expert_episodes": rounds[-1]["episodes"],

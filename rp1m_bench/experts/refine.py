@@ -241,10 +241,10 @@ def _hand_slice(hand: int) -> slice:
     return slice(hand * N_HAND_ACTUATORS, (hand + 1) * N_HAND_ACTUATORS)
 
 
-def _settled(goal, planned, active, depth, firm_enough: float = FINE_SHAPING) -> bool:
+def _settled(goal, planned, active, depth, firm_enough: float) -> bool:
     """Returns True when one hand's outcome needs no search: every planned due key down, no key
     down that is not due, and the press firm and clean (mean depth of the planned keys minus the
-    deepest key not due at least `firm_enough`, FINE_SHAPING by default). A due key with no finger in the plan cannot be
+    deepest key not due at least `firm_enough`). A due key with no finger in the plan cannot be
     fixed by a correction and does not count."""
     if np.any(planned & ~active) or np.any(active & ~goal):
         return False
