@@ -31,7 +31,7 @@ def points() -> list[dict]:
                 continue
             out.append({"songs": songs, "rollouts_per_song": arm["rollouts_per_song"], "steps": arm["train"]["steps"],
                         "episodes": arm["dataset"]["episodes"], "id_f1": arm["id_f1"], "ood_f1": arm["ood_f1"],
-                        "record": path.name, "commit": record.get("commit"), "cpu": record["machine"]["cpu"]})
+                        "seed": record["settings"].get("seed", 0), "record": path.name, "commit": record.get("commit"), "cpu": record["machine"]["cpu"]})
     return sorted(out, key=lambda p: (p["songs"], p["rollouts_per_song"], p["steps"]))
 
 
@@ -40,6 +40,7 @@ def plot(pts: list[dict], path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
     fig, ax = plt.subplots(figsize=(7.6, 3.6))
     for songs, marker in ((12, "o"), (150, "s")):
@@ -47,10 +48,13 @@ def plot(pts: list[dict], path: Path) -> None:
         steps = sorted({p["steps"] for p in mine})
         for key, colour, label in (("id_f1", "C0", "in-distribution"), ("ood_f1", "C1", "out-of-distribution")):
             for s in steps:
-                row = [p for p in mine if p["steps"] == s]
-                ax.plot([p["rollouts_per_song"] for p in row], [p[key] for p in row], marker=marker, color=colour,
-                        fillstyle="full" if s == min(steps) else "none", linestyle="-" if songs == 12 else "--",
-                        label=f"{songs} songs, {label}, {s // 1000}k steps")
+                ks = sorted({p["rollouts_per_song"] for p in mine if p["steps"] == s})
+                seeds = [[p[key] for p in mine if p["steps"] == s and p["rollouts_per_song"] == k] for k in ks]
+                # seeds of one recipe are one point: their mean, with their range as the error bar
+                ax.errorbar(ks, [np.mean(v) for v in seeds], yerr=[[np.mean(v) - min(v) for v in seeds],
+                                                                   [max(v) - np.mean(v) for v in seeds]],
+                            marker=marker, color=colour, capsize=3, fillstyle="full" if s == min(steps) else "none",
+                            linestyle="-" if songs == 12 else "--", label=f"{songs} songs, {label}, {s // 1000}k steps")
     ax.set_xscale("log", base=2)
     ax.set(xlabel="DART rollouts per song", ylabel="key-press F1", title="BC-MLP: rollouts per song")
     ax.grid(alpha=0.3)
@@ -66,7 +70,7 @@ def main() -> None:
     out.write_text(json.dumps({"points": pts, **provenance()}, indent=1) + "\n")
     plot(pts, out.with_suffix(".png"))
     for p in pts:
-        print(f"{p['songs']:4d} songs  K={p['rollouts_per_song']:<3d} {p['steps']:6d} steps  ID {p['id_f1']:.3f}  "
+        print(f"{p['songs']:4d} songs  K={p['rollouts_per_song']:<3d} {p['steps']:6d} steps  seed {p['seed']}  ID {p['id_f1']:.3f}  "
               f"OOD {p['ood_f1']:.3f}  ({p['record']}, {p['cpu']})")
 
 
