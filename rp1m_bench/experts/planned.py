@@ -66,7 +66,7 @@ class PlannedExpert:
         self.reuse = reuse
         self.refine = refine
         self.search, self.budget = search, budget
-        self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine's default)
+        self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine.FINE_SHAPING)
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range

@@ -27,7 +27,10 @@ SEARCHES = ("gated", "every")
 GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
 GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
-FINE_SHAPING = 0.95  # a press this firm and clean is not searched further (see `_settled`)
+# A press this firm and clean is not searched further (see `_settled`). 0.8, not the earlier 0.95:
+# on the 150-song pool, side by side, the same F1 (-0.0001 +- 0.0018 paired) for 9% less CPU
+# (benchmarks/results/expert_firm_pool150_intel.json); `expert:firm=0.95` is the earlier setting.
+FINE_SHAPING = 0.8
 
 
 class OneStepRefiner:
