@@ -11,7 +11,7 @@ Each name is a committed checkpoint (`leaderboard/checkpoints/NAME`) with its ve
 of its predicted chunk, from the observation history the dataset holds) against the recorded expert
 action, on the frames of the 12 in-distribution songs and on up to `--frames` frames drawn from its
 own training songs: R² (1 − residual / total sum of squares per action dimension, the mean over
-the 39 dimensions) and the mean squared error in units of the dataset's per-dimension action std.
+the dimensions the expert moves).
 The closed-loop numbers (ID precision, recall, F1; OOD F1) are the verification record's. A policy
 trained on another collection of the same songs and expert (another K, or DAgger's aggregate) is
 scored on ROOT's episodes of its songs: the same states' distribution, not its exact frames.
@@ -39,7 +39,7 @@ LEADERBOARD = REPO / "leaderboard"
 
 
 def fit(policy, store: FrameStore, rows: np.ndarray, batch: int = 8192) -> dict:
-    """Returns R² and normalised MSE of the policy's current action against the recorded one."""
+    """Returns R² of the policy's current action against the recorded one."""
     c = policy.config
     predicted, recorded = [], []
     for start in range(0, len(rows), batch):
@@ -51,8 +51,7 @@ def fit(policy, store: FrameStore, rows: np.ndarray, batch: int = 8192) -> dict:
     var = true.var(axis=0)
     keep = var > 1e-12  # a dimension the expert never moves has no variance to explain
     mse = ((pred - true) ** 2).mean(axis=0)
-    return {"frames": len(rows), "r2": float(np.mean(1 - mse[keep] / var[keep])),
-            "mse_per_std2": float(np.mean(mse[keep] / var[keep])), "dims": int(keep.sum())}
+    return {"frames": len(rows), "r2": float(np.mean(1 - mse[keep] / var[keep])), "dims": int(keep.sum())}
 
 
 def main() -> None:
@@ -67,6 +66,7 @@ def main() -> None:
     table = episodes_table(args.root)
     id_songs = split_songs("id")
     rng = np.random.default_rng(0)
+    stores: dict[tuple, tuple[FrameStore, np.ndarray]] = {}  # the 150-song policies share one read of their frames
     out = {}
     for name in args.checkpoints:
         policy, meta = load_policy(LEADERBOARD / "checkpoints" / name)
@@ -78,12 +78,15 @@ def main() -> None:
                                "id_f1": record["in_distribution"]["f1"],
                                "ood_f1": record["out_of_distribution"]["f1"]}}
         for label, songs in (("id_songs", id_songs), ("own_songs", meta["training_songs"])):
-            episodes = [int(e) for e in table.loc[table["song_id"].isin(songs), "episode_index"]]
-            store = FrameStore(dataset, Horizons(c.n_obs_steps, c.horizon), episodes)
-            rows = np.arange(len(store))
-            if len(rows) > args.frames:
-                rows = np.sort(rng.choice(rows, args.frames, replace=False))
-            row[label] = fit(policy, store, rows)
+            key = (tuple(sorted(songs)), c.n_obs_steps, c.horizon)
+            if key not in stores:
+                episodes = [int(e) for e in table.loc[table["song_id"].isin(songs), "episode_index"]]
+                store = FrameStore(dataset, Horizons(c.n_obs_steps, c.horizon), episodes)
+                rows = np.arange(len(store))
+                if len(rows) > args.frames:
+                    rows = np.sort(rng.choice(rows, args.frames, replace=False))
+                stores[key] = store, rows
+            row[label] = fit(policy, *stores[key])
         out[name] = row
         print(f"{name:24s} {row['songs']:4d} songs  R² ID songs {row['id_songs']['r2']:.3f}  "
               f"own songs {row['own_songs']['r2']:.3f}  |  closed loop ID P {row['closed_loop']['id_precision']:.2f} "

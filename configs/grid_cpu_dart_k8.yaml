@@ -3,7 +3,7 @@
 # 609k frames, 69 min on two Intel cores), the best offline recipe benchmarks/data_recipe.py found
 # at 150 songs. Each song count trains on the first N songs' episodes of the one dataset, so the
 # subsets are nested. BC-MLP trains 30k steps x 1024 (30.7M samples; both 150-song seeds peaked at
-# 25k-30k steps in data_recipe_150_k8*.json), about 11 min per cell at 45k samples/s (bf16 on AMX);
+# 25k-30k steps in data_recipe_150_k8*.json), about 10 min per cell at 52k samples/s (bf16 on AMX);
 # BeT and DP-T as in grid_cpu_dart.yaml. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --expert expert --dart-noise 0.05 --root runs/dart150_k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_dart_k8.yaml --root runs/dart150_k8/rp1m --no-collect \
