@@ -245,7 +245,7 @@ def plot(rows: list[dict], path: Path) -> Path:
 def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dict]) -> None:
     """Writes each cell's leaderboard submission (`submissions/`), its verification record — the
     scores this grid run measured when it scored the checkpoint (`verified/`) — and the floors at
-    the evaluation seed (`floors.json`), for `leaderboard render` or a copy into `leaderboard/`."""
+    the evaluation seed (`floors.json`), for `leaderboard render`, or for `leaderboard import` onto the board."""
     for cell in cells:
         name = f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json"
         path = results / "submissions" / name

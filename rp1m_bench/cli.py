@@ -335,6 +335,14 @@ def _cmd_leaderboard(args) -> int:
             return 1
         print(json.dumps({"verified": str(args.submission),
                           **{k: v["f1"] for k, v in measured.items()}}, indent=2))
+    elif args.leaderboard_command == "import":
+        try:
+            paths = leaderboard.import_grid(args.results, args.dir, args.tag)
+        except leaderboard.VerificationError as exc:
+            _console(stderr=True).print(f"[red]refused:[/red] {exc}", highlight=False, soft_wrap=True)
+            return 1
+        for path in [*paths, *leaderboard.render(args.dir)]:
+            print(path)
     else:
         for path in leaderboard.render(args.dir):
             print(path)
@@ -549,6 +557,10 @@ def _add_leaderboard(sub) -> None:
     q.add_argument("--workers", type=int, default=None)
     q.add_argument("--records", type=Path, default=None, metavar="DIR",
                    help="write the verification record there (leaderboard/verified: what the page shows)")
+    q = lb.add_parser("import", help="copy a grid's submissions and their records onto the board, then render it")
+    q.add_argument("results", type=Path, help="a grid's results folder (benchmark --results)")
+    q.add_argument("--tag", required=True, help="the recipe's name in the board's file names, e.g. dart-k8")
+    q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     q = lb.add_parser("render", help="build leaderboard/README.md and leaderboard/index.html")
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     p.set_defaults(func=_cmd_leaderboard)

@@ -336,3 +336,30 @@ def test_the_papers_table_2_is_one_table_for_the_grid_and_the_page():
     from policies import REGISTRY
 
     assert sorted(PAPER_TABLE_2) == sorted(REGISTRY)
+
+
+def test_import_copies_a_grids_cells_with_their_records_or_refuses(world, tmp_path):
+    """`leaderboard import` puts a grid's cells on the board under the recipe's tag, each with the
+    record of its exact bytes; a cell edited after the grid scored it, or a name taken by another
+    file, is refused before anything is copied."""
+    from rp1m_bench.leaderboard import import_grid
+
+    grid, board = tmp_path / "grid", tmp_path / "leaderboard"
+    publish(grid, "bc-mlp-2-s0", world["submission"])
+    publish(grid, "bc-mlp-2-s1", tampered(world["submission"], lambda d: d.update(method="seed 1")))
+    paths = import_grid(grid, board, "dart-k8")
+    assert [p.name for p in paths] == ["bc-mlp-2-dart-k8-s0.json", "bc-mlp-2-dart-k8-s1.json"]
+    assert (board / "verified" / "bc-mlp-2-dart-k8-s1.json").read_bytes() == (grid / "verified" / "bc-mlp-2-s1.json").read_bytes()
+    rows, unverified = leaderboard_rows(board)
+    assert len(rows) == 2 and not unverified
+    assert import_grid(grid, board, "dart-k8") == paths  # again: nothing changes
+    publish(grid, "bc-mlp-3-s0", world["submission"])
+    (grid / "submissions" / "bc-mlp-2-s1.json").write_text(json.dumps(world["submission"]))  # edited after scoring
+    with pytest.raises(VerificationError, match=r"bc-mlp-2-s1.json: not the record of bc-mlp-2-s1.json's bytes"):
+        import_grid(grid, board, "dart-k8")
+    assert not (board / "submissions" / "bc-mlp-3-dart-k8-s0.json").exists()
+    publish(grid, "bc-mlp-2-s1", tampered(world["submission"], lambda d: d.update(method="other recipe")))
+    with pytest.raises(VerificationError, match=r"bc-mlp-2-dart-k8-s1.json: already on the board and different"):
+        import_grid(grid, board, "dart-k8")
+    with pytest.raises(VerificationError, match="tag 'K 8'"):
+        import_grid(grid, board, "K 8")

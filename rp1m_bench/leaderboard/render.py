@@ -158,6 +158,10 @@ HOW_TO = [
     "on another CPU a song re-scores to the same bits or to a nearby value). The record it writes (measured "
     "scores, checkpoint hash, code commit, date) is what this page shows, never the claims; then "
     "`rp1m-bench leaderboard render`.",
+    "- **Benchmark grids** (maintainers): `rp1m-bench leaderboard import RESULTS --tag RECIPE` copies a grid's "
+    "cells (`rp1m-bench benchmark --results RESULTS`) here as `<policy>-<songs>-RECIPE-s<seed>.json`, each with "
+    "the record of the scores the grid measured when it scored that checkpoint at the evaluation seed; it "
+    "re-scores nothing, and refuses a cell whose record is not of its exact bytes.",
     "",
 ]
 
