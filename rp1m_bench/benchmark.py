@@ -205,14 +205,23 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
-    budgets = {}
+    budgets = {}  # policy -> budget text -> seed count -> song counts
     for r in rows:
         if r["songs"]:
-            budgets.setdefault(r["policy"], set()).add(
-                f"{r['steps']} steps, batch {r['batch_size'] or 'per config'}, {r['seeds']} seed(s)"
-                + (f", acting with {r['inference']}" if r["inference"] else "")
-                + (f", overrides {r['overrides']}" if r.get("overrides") else ""))
-    lines += [f"- {policy}: {'; '.join(sorted(b))}" for policy, b in budgets.items()] + [""]
+            text = (f"{r['steps']} steps, batch {r['batch_size'] or 'per config'}"
+                    + (f", acting with {r['inference']}" if r["inference"] else "")
+                    + (f", overrides {r['overrides']}" if r.get("overrides") else ""))
+            budgets.setdefault(r["policy"], {}).setdefault(text, {}).setdefault(r["seeds"], set()).add(r["songs"])
+    for policy, by_text in budgets.items():
+        parts = []
+        for text, by_seeds in sorted(by_text.items()):
+            if len(by_seeds) == 1:
+                parts.append(f"{text}, {next(iter(by_seeds))} seed(s)")
+            else:
+                parts.append(f"{text}; " + ", ".join(
+                    f"{n} seed(s) at {', '.join(map(str, sorted(at)))} songs" for n, at in sorted(by_seeds.items(), reverse=True)))
+        lines.append(f"- {policy}: {'; '.join(parts)}")
+    lines.append("")
     for split, title in (("id", "In-distribution"), ("ood", "Out-of-distribution")):
         lines += [f"## {title}", "", "| policy | " + " | ".join(f"{n} songs" for n in songs) + " |",
                   "|---|" + "---:|" * len(songs)]

@@ -223,6 +223,19 @@ def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
             benchmark.load_budgets(path)
 
 
+def test_the_tables_budget_lines_say_which_song_counts_have_how_many_seeds():
+    from rp1m_bench.benchmark import markdown
+
+    def row(songs, seeds, policy="bc-mlp", steps=30000):
+        return {"policy": policy, "songs": songs, "split": "id", "f1": 0.5, "onset_f1": 0.3, "seeds": seeds, "steps": steps,
+                "batch_size": None, "inference": None, "paper_f1": None}
+
+    rows = [row(12, 2), row(25, 1), row(150, 2), row(12, 1, "bet", 2000)]
+    budgets = markdown(rows, None, {}).split("Training budgets:")[1].split("## ")[0]
+    assert "- bc-mlp: 30000 steps, batch per config; 2 seed(s) at 12, 150 songs, 1 seed(s) at 25 songs\n" in budgets
+    assert "- bet: 2000 steps, batch per config, 1 seed(s)\n" in budgets and budgets.count("bc-mlp") == 1
+
+
 def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
     from rp1m_bench import benchmark
     from rp1m_bench.dataset import episodes_table
