@@ -386,6 +386,19 @@ def test_a_laxer_firmness_settles_hands_sooner():
     assert simulated["0"] < simulated["0.95"]
 
 
+def test_patience_ends_a_search_that_stops_helping():
+    """patience=P: P corrections in a row that improve no unsettled hand end the step's search;
+    patience=1 simulates fewer candidates than a search that goes on to its budget."""
+    env = PianoEnv(TWINKLE)
+    simulated = {}
+    for patience in ("1", "99"):
+        expert = make_actor(f"expert:patience={patience}")
+        rollout(env, expert, seed=0, max_steps=120)
+        assert expert.refiner.patience == int(patience)
+        simulated[patience] = expert.refiner.simulated
+    assert simulated["1"] < simulated["99"]
+
+
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
     """`offer_step` is a hint: another action, or a state changed after the offer, simulates."""
     env = PianoEnv(TWINKLE)
@@ -420,7 +433,8 @@ def test_expert_options_are_checked():
 
     for bad, named in (("expert:speed=2", "speed"), ("expert:search=sometimes", "sometimes"),
                        ("expert:cache=forever", "forever"), ("expert:budget=x", "'x'"),
-                       ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'")):
+                       ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'"),
+                       ("expert:patience=0.5", "'0.5'")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").hold is False

@@ -1,4 +1,4 @@
-"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,firm=F,cache=disk|memory|off,reuse=on|off,hold=on|off]`:
+"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,firm=F,patience=P,cache=disk|memory|off,reuse=on|off,hold=on|off]`:
 the training-free planned expert (`rp1m_bench.experts.PlannedExpert`)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ def _on_off(value: str) -> bool:
     return value == "on"
 
 
-OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "firm": float, "cache": str,
+OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "firm": float, "patience": int, "cache": str,
            "reuse": _on_off, "hold": _on_off}
 
 

@@ -53,7 +53,7 @@ class PlannedExpert:
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
-        firm: float | None = None,
+        firm: float | None = None, patience: int | None = None,
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
@@ -67,6 +67,7 @@ class PlannedExpert:
         self.refine = refine
         self.search, self.budget = search, budget
         self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine.FINE_SHAPING)
+        self.patience = patience  # corrections in a row that help no unsettled hand end the search (None: refine.PATIENCE)
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
@@ -105,7 +106,7 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm)
+        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -45,7 +45,7 @@ class OneStepRefiner:
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
-                 firm: float | None = None) -> None:
+                 firm: float | None = None, patience: int | None = None) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
@@ -61,6 +61,7 @@ class OneStepRefiner:
         self.search, self.budget = search, budget
         self.hold_settled = hold_settled and search == "gated"
         self.firm = FINE_SHAPING if firm is None else firm  # how firm and clean a press settles its hand
+        self.patience = PATIENCE if patience is None else patience
         self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -213,7 +214,7 @@ class OneStepRefiner:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
         corrections: first up to GATED_AIMED aimed at the last outcome's mistakes, each built on
         the one before, then the others in the order of how often each won the full search on
-        pool songs; it stops after `budget` corrections, or after PATIENCE in a row that improve
+        pool songs; it stops after `budget` corrections, or after `patience` in a row that improve
         no unsettled hand (the mistake is one no correction fixes). The corrections are built
         only when the tracked controls' outcome leaves a hand unsettled."""
         delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
@@ -221,7 +222,7 @@ class OneStepRefiner:
         tried = misses = 0
 
         def done() -> bool:
-            return tried >= self.budget or misses >= PATIENCE or all(b[2] for b in best)
+            return tried >= self.budget or misses >= self.patience or all(b[2] for b in best)
 
         while tried < GATED_AIMED and not done():
             aimed = targeted(delta, outcome)
