@@ -205,21 +205,16 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
-    budgets = {}  # policy -> budget text -> seed count -> song counts
+    budgets = {}  # policy -> (budget text, seed count) -> song counts
     for r in rows:
         if r["songs"]:
             text = (f"{r['steps']} steps, batch {r['batch_size'] or 'per config'}"
                     + (f", acting with {r['inference']}" if r["inference"] else "")
                     + (f", overrides {r['overrides']}" if r.get("overrides") else ""))
-            budgets.setdefault(r["policy"], {}).setdefault(text, {}).setdefault(r["seeds"], set()).add(r["songs"])
-    for policy, by_text in budgets.items():
-        parts = []
-        for text, by_seeds in sorted(by_text.items()):
-            if len(by_seeds) == 1:
-                parts.append(f"{text}, {next(iter(by_seeds))} seed(s)")
-            else:
-                parts.append(f"{text}; " + ", ".join(
-                    f"{n} seed(s) at {', '.join(map(str, sorted(at)))} songs" for n, at in sorted(by_seeds.items(), reverse=True)))
+            budgets.setdefault(r["policy"], {}).setdefault((text, r["seeds"]), set()).add(r["songs"])
+    for policy, groups in budgets.items():
+        parts = [f"{text}, {n} seed(s)" + (f" at {', '.join(map(str, sorted(at)))} songs" if len(groups) > 1 else "")
+                 for (text, n), at in sorted(groups.items(), key=lambda g: min(g[1]))]
         lines.append(f"- {policy}: {'; '.join(parts)}")
     lines.append("")
     for split, title in (("id", "In-distribution"), ("ood", "Out-of-distribution")):

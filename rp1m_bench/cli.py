@@ -559,7 +559,7 @@ def _add_leaderboard(sub) -> None:
                    help="write the verification record there (leaderboard/verified: what the page shows)")
     q = lb.add_parser("import", help="copy a grid's submissions and their records onto the board, then render it")
     q.add_argument("results", type=Path, help="a grid's results folder (benchmark --results)")
-    q.add_argument("--tag", required=True, help="the recipe's name in the board's file names, e.g. dart-k8")
+    q.add_argument("--tag", default=None, help="the recipe's name in the board's file names, e.g. dart-k8 (default: none)")
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))
     q = lb.add_parser("render", help="build leaderboard/README.md and leaderboard/index.html")
     q.add_argument("--dir", type=Path, default=Path("leaderboard"))

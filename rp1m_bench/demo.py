@@ -6,7 +6,7 @@ from pathlib import Path
 
 from rp1m_bench.benchmark import GridSettings, run_grid
 from rp1m_bench.dataset import DEFAULT_EXPERT, collect
-from rp1m_bench.leaderboard import render
+from rp1m_bench.leaderboard import import_grid, render
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.progress import console as _console
 from rp1m_bench.progress import report_errors as _report_errors
@@ -20,9 +20,6 @@ def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int =
     `out/rp1m`, trains `policy` for `steps` on it, scores it on the in-distribution and
     out-of-distribution songs beside the none/random floors, and renders the table and leaderboard.
     """
-    import shutil
-
-
     console = _console()
     console.rule("[bold]rp1m-bench demo: collect → train → evaluate → leaderboard")
     for split in ("train", "id", "ood"):
@@ -42,13 +39,7 @@ def run_demo(out: Path = Path("runs/demo"), policy: str = "bc-mlp", steps: int =
     console.print((out / "results" / "table.md").read_text(), highlight=False)
     console.rule("4. leaderboard")
     board = out / "leaderboard"
-    (board / "submissions").mkdir(parents=True, exist_ok=True)
-    (board / "verified").mkdir(parents=True, exist_ok=True)
-    for kind in ("submissions", "verified"):  # the submissions and the records of what the run measured
-        for path in (out / "results" / kind).glob("*.json"):
-            shutil.copy(path, board / kind / path.name)
-    if (out / "results" / "floors.json").exists():
-        shutil.copy(out / "results" / "floors.json", board / "floors.json")
+    import_grid(out / "results", board, None)  # the submissions, the records of what the run measured, the floors
     for path in render(board):
         console.print(f"wrote {path}")
     return {"collected": collected.to_json(), "rows": table["rows"], "leaderboard": str(board)}

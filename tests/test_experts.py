@@ -434,7 +434,7 @@ def test_expert_options_are_checked():
     for bad, named in (("expert:speed=2", "speed"), ("expert:search=sometimes", "sometimes"),
                        ("expert:cache=forever", "forever"), ("expert:budget=x", "'x'"),
                        ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'"),
-                       ("expert:patience=0.5", "'0.5'")):
+                       ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").hold is False

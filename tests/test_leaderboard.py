@@ -230,10 +230,12 @@ def test_the_tables_budget_lines_say_which_song_counts_have_how_many_seeds():
         return {"policy": policy, "songs": songs, "split": "id", "f1": 0.5, "onset_f1": 0.3, "seeds": seeds, "steps": steps,
                 "batch_size": None, "inference": None, "paper_f1": None}
 
-    rows = [row(12, 2), row(25, 1), row(150, 2), row(12, 1, "bet", 2000)]
+    rows = [row(12, 2), row(25, 1), row(150, 2), row(12, 1, "bet", 2000), row(12, 1, "dp-t", 2000), row(25, 1, "dp-t", 600)]
     budgets = markdown(rows, None, {}).split("Training budgets:")[1].split("## ")[0]
-    assert "- bc-mlp: 30000 steps, batch per config; 2 seed(s) at 12, 150 songs, 1 seed(s) at 25 songs\n" in budgets
+    assert ("- bc-mlp: 30000 steps, batch per config, 2 seed(s) at 12, 150 songs; "
+            "30000 steps, batch per config, 1 seed(s) at 25 songs\n") in budgets
     assert "- bet: 2000 steps, batch per config, 1 seed(s)\n" in budgets and budgets.count("bc-mlp") == 1
+    assert "- dp-t: 2000 steps, batch per config, 1 seed(s) at 12 songs; 600 steps, batch per config, 1 seed(s) at 25 songs" in budgets
 
 
 def test_grid_from_scratch_collects_what_it_needs(world, tmp_path):
@@ -353,26 +355,61 @@ def test_the_papers_table_2_is_one_table_for_the_grid_and_the_page():
 
 def test_import_copies_a_grids_cells_with_their_records_or_refuses(world, tmp_path):
     """`leaderboard import` puts a grid's cells on the board under the recipe's tag, each with the
-    record of its exact bytes; a cell edited after the grid scored it, or a name taken by another
-    file, is refused before anything is copied."""
+    record of its exact bytes; a cell edited after the grid scored it, measured at another seed,
+    misnamed, not in the grid's table, or already on the board, is refused before anything is copied."""
     from rp1m_bench.leaderboard import import_grid
 
     grid, board = tmp_path / "grid", tmp_path / "leaderboard"
-    publish(grid, "bc-mlp-2-s0", world["submission"])
-    publish(grid, "bc-mlp-2-s1", tampered(world["submission"], lambda d: d.update(method="seed 1")))
+
+    def cell(data: dict, name: str | None = None, **record) -> Path:
+        name = name or f"{data['policy']}-{len(data['training_songs'])}-s{data['seeds']['train']}"
+        (grid / "cells").mkdir(parents=True, exist_ok=True)
+        (grid / "cells" / f"{name}.json").write_text("{}")
+        path = publish(grid, name, data)
+        if record:
+            rec = json.loads((grid / "verified" / f"{name}.json").read_text())
+            (grid / "verified" / f"{name}.json").write_text(json.dumps({**rec, **record}))
+        return path
+
+    def seed(n):
+        return lambda d: d["seeds"].update(train=n)
+
+    cell(world["submission"])
+    cell(tampered(world["submission"], seed(1)))
+    (grid / "floors.json").write_text(json.dumps({"source": "test", "actors": {}}))
     paths = import_grid(grid, board, "dart-k8")
     assert [p.name for p in paths] == ["bc-mlp-2-dart-k8-s0.json", "bc-mlp-2-dart-k8-s1.json"]
     assert (board / "verified" / "bc-mlp-2-dart-k8-s1.json").read_bytes() == (grid / "verified" / "bc-mlp-2-s1.json").read_bytes()
+    assert (board / "floors.json").exists()
     rows, unverified = leaderboard_rows(board)
     assert len(rows) == 2 and not unverified
-    assert import_grid(grid, board, "dart-k8") == paths  # again: nothing changes
-    publish(grid, "bc-mlp-3-s0", world["submission"])
-    (grid / "submissions" / "bc-mlp-2-s1.json").write_text(json.dumps(world["submission"]))  # edited after scoring
-    with pytest.raises(VerificationError, match=r"bc-mlp-2-s1.json: not the record of bc-mlp-2-s1.json's bytes"):
-        import_grid(grid, board, "dart-k8")
-    assert not (board / "submissions" / "bc-mlp-3-dart-k8-s0.json").exists()
-    publish(grid, "bc-mlp-2-s1", tampered(world["submission"], lambda d: d.update(method="other recipe")))
-    with pytest.raises(VerificationError, match=r"bc-mlp-2-dart-k8-s1.json: already on the board and different"):
-        import_grid(grid, board, "dart-k8")
-    with pytest.raises(VerificationError, match="tag 'K 8'"):
-        import_grid(grid, board, "K 8")
+    cell(tampered(world["submission"], seed(1)), by="rp1m-bench benchmark (./grid)")  # the same measurement, reworded
+    assert import_grid(grid, board, "dart-k8") == paths  # nothing changes
+    first = tampered(world["submission"], lambda d: d.update(training_songs=d["training_songs"][:1]))
+    seed_1 = tampered(world["submission"], seed(1))
+
+    def grid_again():  # the two imported cells and a new one that sorts before them
+        shutil.rmtree(grid)
+        for data in (world["submission"], seed_1, first):
+            cell(data)
+
+    refusals = [  # (what goes wrong, the tag, the reason given)
+        (lambda: (grid / "submissions" / "bc-mlp-2-s1.json").write_text(json.dumps({**seed_1, "method": "edited"})),
+         "dart-k8", r"bc-mlp-2-s1.json: not the record of bc-mlp-2-s1.json's bytes"),
+        (lambda: cell(seed_1, eval_seed=1), "dart-k8", r"measured at seed 1; the board shows only seed 0"),
+        (lambda: cell({**seed_1, "method": "other recipe"}), "dart-k8", r"bc-mlp-2-dart-k8-s1.json: already on the board and different"),
+        (lambda: cell(seed_1, name="bc-mlp-2-s7"), "dart-k8", r"on 2 songs, seed 1 is named bc-mlp-2-s1.json"),
+        (lambda: (grid / "cells" / "bc-mlp-2-s1.json").unlink(), "dart-k8", r"not a cell of this grid's table"),
+        (lambda: None, "k9", r"bc-mlp-2-s0.json: already on the board as submissions/bc-mlp-2-dart-k8-s0.json"),
+    ]
+    for edit, tag, problem in refusals:
+        grid_again()
+        edit()
+        with pytest.raises(VerificationError, match=problem):
+            import_grid(grid, board, tag)
+        assert sorted(p.name for p in (board / "submissions").glob("*.json")) == [p.name for p in paths]
+    grid_again()
+    assert import_grid(grid, board, "dart-k8")[0].name == "bc-mlp-1-dart-k8-s0.json"
+    for bad in ("K 8", "dart-", "-k8", "a..b"):
+        with pytest.raises(VerificationError, match=f"tag '{re.escape(bad)}'"):
+            import_grid(grid, board, bad)

@@ -59,6 +59,8 @@ class PlannedExpert:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
+        if patience is not None and patience < 1:
+            raise ValueError(f"patience must be at least 1 (fruitless corrections before a search stops), got {patience}")
         self.hold = hold  # the gated search keeps a settled hand's best correction
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),

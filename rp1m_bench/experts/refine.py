@@ -39,8 +39,8 @@ class OneStepRefiner:
     search="gated" (the default) simulates the tracked controls first and searches only while a
     hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
     half-pressed neighbour), trying the corrections that most often won first; it stops when
-    both hands are settled, after `budget` corrections, or after PATIENCE in a row that helped
-    neither; with hold_settled, a settled hand keeps its best correction in the later trials.
+    both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
+    that helped neither; with hold_settled, a settled hand keeps its best correction in the later trials.
     search="every" tries every correction at every step (the expert's earlier search).
     """
 

@@ -1,11 +1,12 @@
 """`rp1m-bench leaderboard import`: a grid's cells (`benchmark --results DIR`) onto the leaderboard.
 
-A grid writes, per cell, a submission (`DIR/submissions/<policy>-<songs>-s<seed>.json`) and the
-record of the scores it measured when it scored that cell's checkpoint (`DIR/verified/`). Importing
-copies both under `leaderboard/`, renamed `<policy>-<songs>-<tag>-s<seed>.json` so that tables of
-different recipes sit side by side. Nothing is re-scored and nothing is edited: a record counts
-only for the exact bytes it names (`submission_sha256`), so a copy either shows its grid's
-measurement or is refused here.
+A grid writes, per cell of its table (`DIR/cells/<policy>-<songs>-s<seed>.json`), a submission
+(`DIR/submissions/`, same name) and the record of the scores it measured when it scored that cell's
+checkpoint (`DIR/verified/`). Importing copies both under `leaderboard/`, renamed
+`<policy>-<songs>-<tag>-s<seed>.json` so that tables of different recipes sit side by side, and the
+floors when the board has none. Nothing is re-scored and nothing is edited: a record counts only for
+the exact bytes it names (`submission_sha256`) at the benchmark's evaluation seed, so an imported
+cell shows its grid's measurement, or is refused here with the reason.
 """
 
 from __future__ import annotations
@@ -15,44 +16,82 @@ import re
 import shutil
 from pathlib import Path
 
-from rp1m_bench.evaluation.submission import RECORD_SCHEMA, file_sha256
+from rp1m_bench.atomic import write_file
+from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
 from rp1m_bench.leaderboard.render import RECORDS
 from rp1m_bench.leaderboard.submission import VerificationError, read_submission
 
-TAG = re.compile(r"[a-z0-9][a-z0-9.-]*")
-CELL = re.compile(r"(?P<cell>.+)-(?P<seed>s\d+)\.json")
+TAG = re.compile(r"[a-z0-9]+(?:[.-][a-z0-9]+)*")
+SAME_MEASUREMENT = ("schema", "submission_sha256", "checkpoint_sha256", "eval_seed", "results")
 
 
-def import_grid(results: Path, board: Path, tag: str) -> list[Path]:
-    """Copies every cell submission of the grid at `results` and its verification record to `board`,
-    named with `tag` (e.g. "dart-k8"); returns the board's paths of those submissions. A cell whose record is
-    missing or is of other bytes, or whose name on the board holds a different file, raises
-    VerificationError before anything is copied; identical files already there are left as they are."""
-    if not TAG.fullmatch(tag):
-        raise VerificationError(f"tag {tag!r}: use lower-case letters, digits, '.' and '-' (e.g. dart-k8)")
+def _read_record(path: Path) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise VerificationError(f"{path}: not a readable JSON file ({exc})") from None
+    if not isinstance(data, dict) or data.get("schema") != RECORD_SCHEMA:
+        raise VerificationError(f"{path}: not a verification record (schema {RECORD_SCHEMA})")
+    return data
+
+
+def _cell_plan(src: Path, results: Path, tag: str | None, on_board: dict[str, str]) -> list[tuple[Path, Path]]:
+    """Returns the (source, board path) copies of one cell, record first, after every check."""
+    data = read_submission(src)
+    policy, songs, seed = data["policy"], len(data["training_songs"]), data["seeds"]["train"]
+    name = f"{policy}-{songs}-s{seed}.json"
+    if src.name != name:
+        raise VerificationError(f"{src}: a grid cell of {policy} on {songs} songs, seed {seed} is named {name}")
+    if not (results / "cells" / name).exists():
+        raise VerificationError(f"{src}: not a cell of this grid's table (no {results / 'cells' / name}); "
+                                "delete the stale submission or rerun its cell")
+    record_path = results / RECORDS / name
+    if not record_path.exists():
+        raise VerificationError(f"{src}: no verification record at {record_path}")
+    record = _read_record(record_path)
+    sha = file_sha256(src)
+    if record["submission_sha256"] != sha:
+        raise VerificationError(f"{record_path}: not the record of {name}'s bytes (edited after the grid scored it?)")
+    if record.get("eval_seed") != EVAL_SEED:
+        raise VerificationError(f"{record_path}: measured at seed {record.get('eval_seed')}; the board shows only "
+                                f"seed {EVAL_SEED}: rerun the cell's scoring")
+    target = name if tag is None else f"{policy}-{songs}-{tag}-s{seed}.json"
+    if on_board.get(sha, target) != target:
+        raise VerificationError(f"{src}: already on the board as submissions/{on_board[sha]}")
+    return [(record_path, Path(RECORDS) / target), (src, Path("submissions") / target)]
+
+
+def import_grid(results: Path, board: Path, tag: str | None) -> list[Path]:
+    """Copies every cell of the grid at `results` (its submission and verification record) to
+    `board`, named with `tag` (e.g. "dart-k8"; None keeps the grid's names), and the grid's floors
+    when the board has none; returns the board's paths of the cells' submissions. Any cell that does
+    not hold up (see the module docstring), or a name on the board holding another submission or
+    another measurement, raises VerificationError before anything is copied; what is already there
+    unchanged is left as it is."""
+    if tag is not None and not TAG.fullmatch(tag):
+        raise VerificationError(f"tag {tag!r}: use lower-case letters and digits, in parts joined by single '.' or '-' "
+                                "(e.g. dart-k8)")
     results, board = Path(results), Path(board)
     sources = sorted((results / "submissions").glob("*.json"))
     if not sources:
         raise VerificationError(f"{results}: no grid submissions in {results / 'submissions'}")
-    plan = []
+    on_board = {file_sha256(p): p.name for p in sorted((board / "submissions").glob("*.json"))}
+    plan, cells = [], []
     for src in sources:
-        read_submission(src)  # schema-checked: the board accepts nothing else
-        record = results / RECORDS / src.name
-        if not record.exists():
-            raise VerificationError(f"{src}: no verification record at {record}")
-        data = json.loads(record.read_text())
-        if data.get("schema") != RECORD_SCHEMA or data.get("submission_sha256") != file_sha256(src):
-            raise VerificationError(f"{record}: not the record of {src.name}'s bytes (edited after the grid scored it?)")
-        match = CELL.fullmatch(src.name)
-        if match is None:
-            raise VerificationError(f"{src}: not a grid cell's name (<policy>-<songs>-s<seed>.json)")
-        name = f"{match['cell']}-{tag}-{match['seed']}.json"
-        for a, b in ((src, board / "submissions" / name), (record, board / RECORDS / name)):
+        for a, rel in _cell_plan(src, results, tag, on_board):
+            if rel.parts[0] == "submissions":
+                cells.append(board / rel)
+            b = board / rel
             if b.exists() and b.read_bytes() != a.read_bytes():
-                raise VerificationError(f"{b}: already on the board and different from {a}; pick another tag")
+                if rel.parts[0] == "submissions" or any(
+                        _read_record(a).get(k) != _read_record(b).get(k) for k in SAME_MEASUREMENT):
+                    raise VerificationError(f"{b}: already on the board and different from {a}")
+                continue  # the same measurement, recorded in other words: the board keeps its record
             plan.append((a, b))
-    for a, b in plan:
+    if (results / "floors.json").exists() and not (board / "floors.json").exists():
+        plan.append((results / "floors.json", board / "floors.json"))
+    for a, b in plan:  # each cell's record before its submission: a kill leaves no unverified row
         if not b.exists():
             b.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(a, b)
-    return [b for _, b in plan if b.parent.name == "submissions"]
+            write_file(b, lambda tmp, a=a: shutil.copyfile(a, tmp))
+    return cells
