@@ -1,7 +1,8 @@
-# Training budgets of the committed benchmark table (benchmarks/results/grid/): what two CPU cores
+# Training budgets of the first benchmark table, one rollout per song (benchmarks/results/grid_1rollout/): what two CPU cores
 # afford in a session, far below the paper's. Keys per policy: steps, batch_size (omitted: the
 # policy config's), seeds, overrides (config values). Regenerate the table with:
-#   rp1m-bench benchmark --budgets configs/grid_cpu.yaml --root runs/rp1m150v3 --rollouts 1 --workers 2
+#   rp1m-bench benchmark --budgets configs/grid_cpu.yaml --root runs/rp1m150v3 --rollouts 1 --workers 2 \
+#       --results benchmarks/results/grid_1rollout
 bc-mlp:
   steps: 3000
   seeds: [0, 1]

@@ -1,4 +1,4 @@
-# Training budgets of the DART K = 8 table (benchmarks/results/grid_dart_k8/): the 150-song pool
+# Training budgets of the DART K = 8 table (benchmarks/results/grid/, the committed table): the 150-song pool
 # collected with 8 rollouts per song and DART's clean labels (5% executed noise; 1,200 episodes,
 # 609k frames, 69 min on two Intel cores), the best offline recipe benchmarks/data_recipe.py found
 # at 150 songs. Each song count trains on the first N songs' episodes of the one dataset, so the
@@ -7,7 +7,7 @@
 # BeT and DP-T as in grid_cpu_dart.yaml. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --expert expert --dart-noise 0.05 --root runs/dart150_k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_dart_k8.yaml --root runs/dart150_k8/rp1m --no-collect \
-#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid_dart_k8
+#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid
 bc-mlp:
   steps: 30000
   seeds: [0, 1]
