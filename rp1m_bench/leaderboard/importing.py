@@ -35,8 +35,9 @@ def _read_record(path: Path) -> dict:
     return data
 
 
-def _cell_plan(src: Path, results: Path, tag: str | None, on_board: dict[str, str]) -> list[tuple[Path, Path]]:
-    """Returns the (source, board path) copies of one cell, record first, after every check."""
+def _cell_plan(src: Path, results: Path, tag: str | None, on_board: dict[str, str]) -> tuple[dict, list[tuple[Path, Path]]]:
+    """Returns one cell's verification record and its (source, board path) copies, record first,
+    after every check."""
     data = read_submission(src)
     policy, songs, seed = data["policy"], len(data["training_songs"]), data["seeds"]["train"]
     name = f"{policy}-{songs}-s{seed}.json"
@@ -58,7 +59,7 @@ def _cell_plan(src: Path, results: Path, tag: str | None, on_board: dict[str, st
     target = name if tag is None else f"{policy}-{songs}-{tag}-s{seed}.json"
     if on_board.get(sha, target) != target:
         raise VerificationError(f"{src}: already on the board as submissions/{on_board[sha]}")
-    return [(record_path, Path(RECORDS) / target), (src, Path("submissions") / target)]
+    return record, [(record_path, Path(RECORDS) / target), (src, Path("submissions") / target)]
 
 
 def import_grid(results: Path, board: Path, tag: str | None) -> list[Path]:
@@ -78,13 +79,15 @@ def import_grid(results: Path, board: Path, tag: str | None) -> list[Path]:
     on_board = {file_sha256(p): p.name for p in sorted((board / "submissions").glob("*.json"))}
     plan, cells = [], []
     for src in sources:
-        for a, rel in _cell_plan(src, results, tag, on_board):
-            if rel.parts[0] == "submissions":
-                cells.append(board / rel)
+        record, copies = _cell_plan(src, results, tag, on_board)
+        for a, rel in copies:
             b = board / rel
+            is_record = rel.parts[0] == RECORDS
+            if not is_record:
+                cells.append(b)
             if b.exists() and b.read_bytes() != a.read_bytes():
-                if rel.parts[0] == "submissions" or any(
-                        _read_record(a).get(k) != _read_record(b).get(k) for k in SAME_MEASUREMENT):
+                theirs = _read_record(b) if is_record else {}
+                if not is_record or any(record.get(k) != theirs.get(k) for k in SAME_MEASUREMENT):
                     raise VerificationError(f"{b}: already on the board and different from {a}")
                 continue  # the same measurement, recorded in other words: the board keeps its record
             plan.append((a, b))
