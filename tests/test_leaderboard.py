@@ -305,7 +305,8 @@ def test_any_method_name_renders_as_text(world, tmp_path):
 
 def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     """A row's numbers come from its verification record; a submission without a record of its
-    exact bytes (never verified, or edited after verification) is listed without scores; the
+    exact bytes at the evaluation seed (never verified, edited after verification, or measured at
+    another seed) is listed without scores, with the reason; the
     paper's Table 2 and the floors are reference rows, marked as such."""
     board = tmp_path / "leaderboard"
     honest = world["submission"]
@@ -314,6 +315,9 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     (board / "submissions" / "never.json").write_text(json.dumps(tampered(honest, lambda d: d.update(method="never verified"))))
     edited = publish(board, "edited", tampered(honest, lambda d: d.update(method="edited later")))
     edited.write_text(json.dumps(tampered(honest, lambda d: d.update(method="edited later", inference="ddpm"))))
+    publish(board, "seed1", tampered(honest, lambda d: d.update(method="other seed")))
+    record = board / "verified" / "seed1.json"
+    record.write_text(json.dumps({**json.loads(record.read_text()), "eval_seed": 1}))
     (board / "floors.json").write_text(json.dumps({"source": "test", "actors": {"none": {"id": 0.05, "ood": 0.02}}}))
     readme, page, _ = render(board)
     text = readme.read_text()
@@ -323,6 +327,8 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
         page.read_text().split('type="application/json">')[1].split("</script>")[0]))
     unverified = text.split("## Not verified")[1].split("## ")[0]
     assert "never verified" in unverified and "edited later" in unverified and "never verified" not in table
+    assert "other seed" in unverified and "measured at seed 1" in unverified and "other seed" not in table
+    assert "the record of other bytes" in unverified and "no record of this file" in unverified
     assert "BC-MLP (paper) | ID | 0.529" in text and "as reported, not re-measured" in text and "| none | 0.050 | 0.020 |" in text
     assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
 
@@ -395,8 +401,8 @@ def test_import_copies_a_grids_cells_with_their_records_or_refuses(world, tmp_pa
 
     refusals = [  # (what goes wrong, the tag, the reason given)
         (lambda: (grid / "submissions" / "bc-mlp-2-s1.json").write_text(json.dumps({**seed_1, "method": "edited"})),
-         "dart-k8", r"bc-mlp-2-s1.json: not the record of bc-mlp-2-s1.json's bytes"),
-        (lambda: cell(seed_1, eval_seed=1), "dart-k8", r"measured at seed 1; the board shows only seed 0"),
+         "dart-k8", r"does not verify bc-mlp-2-s1.json: the record of other bytes"),
+        (lambda: cell(seed_1, eval_seed=1), "dart-k8", r"measured at seed 1, not the benchmark's 0"),
         (lambda: cell({**seed_1, "method": "other recipe"}), "dart-k8", r"bc-mlp-2-dart-k8-s1.json: already on the board and different"),
         (lambda: cell(seed_1, name="bc-mlp-2-s7"), "dart-k8", r"on 2 songs, seed 1 is named bc-mlp-2-s1.json"),
         (lambda: (grid / "cells" / "bc-mlp-2-s1.json").unlink(), "dart-k8", r"not a cell of this grid's table"),

@@ -17,8 +17,8 @@ import shutil
 from pathlib import Path
 
 from rp1m_bench.atomic import write_file
-from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
-from rp1m_bench.leaderboard.render import RECORDS
+from rp1m_bench.evaluation.submission import RECORD_SCHEMA, file_sha256
+from rp1m_bench.leaderboard.render import RECORDS, record_problem
 from rp1m_bench.leaderboard.submission import VerificationError, read_submission
 
 TAG = re.compile(r"[a-z0-9]+(?:[.-][a-z0-9]+)*")
@@ -51,11 +51,9 @@ def _cell_plan(src: Path, results: Path, tag: str | None, on_board: dict[str, st
         raise VerificationError(f"{src}: no verification record at {record_path}")
     record = _read_record(record_path)
     sha = file_sha256(src)
-    if record["submission_sha256"] != sha:
-        raise VerificationError(f"{record_path}: not the record of {name}'s bytes (edited after the grid scored it?)")
-    if record.get("eval_seed") != EVAL_SEED:
-        raise VerificationError(f"{record_path}: measured at seed {record.get('eval_seed')}; the board shows only "
-                                f"seed {EVAL_SEED}: rerun the cell's scoring")
+    why = record_problem(record, sha)
+    if why is not None:
+        raise VerificationError(f"{record_path}: does not verify {name}: {why}; rerun the cell's scoring")
     target = name if tag is None else f"{policy}-{songs}-{tag}-s{seed}.json"
     if on_board.get(sha, target) != target:
         raise VerificationError(f"{src}: already on the board as submissions/{on_board[sha]}")

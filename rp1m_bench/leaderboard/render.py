@@ -44,6 +44,25 @@ def _records(folder: Path) -> dict[str, dict]:
     return out
 
 
+def _record_named(folder: Path, name: str) -> dict | None:
+    """The verification record beside a submission under its name, if there is one."""
+    path = Path(folder) / RECORDS / name
+    record = json.loads(path.read_text()) if path.exists() else None
+    return record if isinstance(record, dict) and record.get("schema") == RECORD_SCHEMA else None
+
+
+def record_problem(record: dict | None, submission_sha256: str) -> str | None:
+    """Why `record` does not verify the submission of these bytes (None when it does): a record counts
+    only for the exact bytes it names, measured at the benchmark's evaluation seed."""
+    if record is None:
+        return "no record of this file"
+    if record.get("submission_sha256") != submission_sha256:
+        return "the record of other bytes (edited after it was scored?)"
+    if record.get("eval_seed") != EVAL_SEED:
+        return f"measured at seed {record.get('eval_seed')}, not the benchmark's {EVAL_SEED}"
+    return None
+
+
 def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
     """Returns (verified rows, unverified submissions) of `folder/submissions`: a row shows what its
     verification record measured (best out-of-distribution F1 first), never what was claimed; a
@@ -53,9 +72,10 @@ def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
     rows, unverified = [], []
     for path in sorted((Path(folder) / "submissions").glob("*.json")):
         data = read_submission(path)
-        record = records.get(file_sha256(path))
-        if record is None or record["eval_seed"] != EVAL_SEED:
-            why = "no record of this file" if record is None else f"measured at seed {record['eval_seed']}"
+        sha = file_sha256(path)
+        record = records.get(sha) or _record_named(folder, path.name)  # the latter tells an edited file
+        why = record_problem(record, sha)
+        if why is not None:
             unverified.append({"method": data["method"], "policy": data["policy"], "file": path.name, "why": why})
             continue
         measured = record["results"]
