@@ -388,15 +388,16 @@ def test_a_laxer_firmness_settles_hands_sooner():
 
 def test_patience_ends_a_search_that_stops_helping():
     """patience=P: P corrections in a row that improve no unsettled hand end the step's search;
-    patience=1 simulates fewer candidates than a search that goes on to its budget."""
+    patience=1 simulates fewer candidates than a search that goes on to its budget, and
+    miss_patience=99 (go on while a planned due key is up) lies between the two."""
     env = PianoEnv(TWINKLE)
     simulated = {}
-    for patience in ("1", "99"):
-        expert = make_actor(f"expert:patience={patience}")
+    for spec in ("patience=1", "patience=1,miss_patience=99", "patience=99"):
+        expert = make_actor(f"expert:{spec}")
         rollout(env, expert, seed=0, max_steps=120)
-        assert expert.refiner.patience == int(patience)
-        simulated[patience] = expert.refiner.simulated
-    assert simulated["1"] < simulated["99"]
+        assert expert.refiner.patience == int(spec.split(",")[0].split("=")[1])
+        simulated[spec] = expert.refiner.simulated
+    assert simulated["patience=1"] < simulated["patience=1,miss_patience=99"] < simulated["patience=99"]
 
 
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
@@ -434,7 +435,8 @@ def test_expert_options_are_checked():
     for bad, named in (("expert:speed=2", "speed"), ("expert:search=sometimes", "sometimes"),
                        ("expert:cache=forever", "forever"), ("expert:budget=x", "'x'"),
                        ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'"),
-                       ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0")):
+                       ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0"),
+                       ("expert:miss_patience=0", "miss_patience must be at least 1")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").hold is False

@@ -53,14 +53,15 @@ class PlannedExpert:
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
-        firm: float | None = None, patience: int | None = None,
+        firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
     ) -> None:
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-        if patience is not None and patience < 1:
-            raise ValueError(f"patience must be at least 1 (fruitless corrections before a search stops), got {patience}")
+        for name, value in (("patience", patience), ("miss_patience", miss_patience)):
+            if value is not None and value < 1:
+                raise ValueError(f"{name} must be at least 1 (fruitless corrections before a search stops), got {value}")
         self.hold = hold  # the gated search keeps a settled hand's best correction
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
@@ -70,6 +71,7 @@ class PlannedExpert:
         self.search, self.budget = search, budget
         self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine.FINE_SHAPING)
         self.patience = patience  # corrections in a row that help no unsettled hand end the search (None: refine.PATIENCE)
+        self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
@@ -108,7 +110,8 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience)
+        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
+                                      self.miss_patience)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -40,12 +40,13 @@ class OneStepRefiner:
     hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
     half-pressed neighbour), trying the corrections that most often won first; it stops when
     both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
-    that helped neither; with hold_settled, a settled hand keeps its best correction in the later trials.
+    that helped neither (`miss_patience` in a row while a planned due key is still up); with
+    hold_settled, a settled hand keeps its best correction in the later trials.
     search="every" tries every correction at every step (the expert's earlier search).
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
-                 firm: float | None = None, patience: int | None = None) -> None:
+                 firm: float | None = None, patience: int | None = None, miss_patience: int | None = None) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
@@ -62,6 +63,8 @@ class OneStepRefiner:
         self.hold_settled = hold_settled and search == "gated"
         self.firm = FINE_SHAPING if firm is None else firm  # how firm and clean a press settles its hand
         self.patience = PATIENCE if patience is None else patience
+        # the patience while a hand's best outcome still leaves a planned due key up (None: `patience`)
+        self.miss_patience = self.patience if miss_patience is None else miss_patience
         self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -150,7 +153,8 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
-        best = [[-np.inf, None, False, -1], [-np.inf, None, False, -1]]  # (score, delta, settled, trial) per hand
+        # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
+        best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
         simulated = []  # the correction each trial simulated
 
@@ -173,7 +177,8 @@ class OneStepRefiner:
                 score, _ = _score(goal_keys[region], active, depth)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm), index]
+                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm),
+                                  index, bool(np.any(planned[region] & ~active))]
             return outcome, improved
 
         def targeted(delta, outcome):
@@ -215,14 +220,17 @@ class OneStepRefiner:
         corrections: first up to GATED_AIMED aimed at the last outcome's mistakes, each built on
         the one before, then the others in the order of how often each won the full search on
         pool songs; it stops after `budget` corrections, or after `patience` in a row that improve
-        no unsettled hand (the mistake is one no correction fixes). The corrections are built
+        no unsettled hand (the mistake is one no correction fixes; `miss_patience` while a hand's
+        best outcome leaves a planned due key up). The corrections are built
         only when the tracked controls' outcome leaves a hand unsettled."""
         delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
         outcome, _ = trial(delta)
         tried = misses = 0
 
         def done() -> bool:
-            return tried >= self.budget or misses >= self.patience or all(b[2] for b in best)
+            if tried >= self.budget or all(b[2] for b in best):
+                return True
+            return misses >= (self.miss_patience if any(b[4] for b in best) else self.patience)
 
         while tried < GATED_AIMED and not done():
             aimed = targeted(delta, outcome)
