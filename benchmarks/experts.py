@@ -12,6 +12,12 @@ cached. The earlier expert is `expert:ik=trf,search=every,cache=off`:
 
     benchmarks/experts.py --split train --actors before=expert:ik=trf,search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
+
+With --json the run resumes: the file is written after every actor (`"complete": false` until the
+last), and a run with the same settings at the same commit keeps the actors it finished and their
+cache (under runs/benchmarks/<json name>/), pruned to what it was when the last of them ended, so a
+killed run loses only the actor in flight and every actor's cost is measured from the same cache
+state as in one uninterrupted run.
 """
 
 from __future__ import annotations
@@ -26,9 +32,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import provenance  # noqa: E402
+from record import REPO, provenance  # noqa: E402
 
 from rp1m_bench.evaluation import evaluate
+from rp1m_bench.evaluation.evaluator import SongResult
 from rp1m_bench.music.splits import split_songs
 
 
@@ -104,6 +111,57 @@ def plot_cost(per_song: dict[str, list[dict]], path: str, title: str) -> None:
     plt.close(fig)
 
 
+class Resume:
+    """The --json file as the run's state: the actors a killed run finished, and their cache."""
+
+    def __init__(self, out: Path, settings: dict) -> None:
+        import shutil
+
+        self.out, self.settings = out, settings
+        self.cache = REPO / "runs" / "benchmarks" / out.stem / "cache"
+        self.marks = self.cache.parent / "cache_after.json"  # the cache's files when each actor ended
+        self.commit = provenance()["commit"]
+        self.done: dict[str, list[dict]] = {}
+        earlier = json.loads(out.read_text()) if out.exists() else None
+        if earlier is not None and earlier.get("complete") is False:
+            if earlier["settings"] != settings or earlier["commit"] != self.commit or earlier.get("dirty"):
+                raise SystemExit(f"{out}: an unfinished run of other settings, another commit or an uncommitted tree "
+                                 f"({earlier['commit']}); delete it to start over")
+            self.done = earlier["songs"]
+        elif self.cache.parent.exists():  # a new run: start cold
+            shutil.rmtree(self.cache.parent)
+        self.cache.mkdir(parents=True, exist_ok=True)
+
+    def before_actor(self) -> None:
+        """Deletes what an actor killed in flight added to the cache."""
+        marks = json.loads(self.marks.read_text()) if self.marks.exists() else {}
+        keep = set(marks[list(self.done)[-1]]) if self.done else set()
+        for path in self.cache.iterdir():
+            if path.name not in keep:
+                path.unlink()
+
+    def after_actor(self, label: str, rows: dict, per_song: dict, complete: bool) -> None:
+        marks = json.loads(self.marks.read_text()) if self.marks.exists() else {}
+        marks[label] = sorted(p.name for p in self.cache.iterdir())
+        self.marks.write_text(json.dumps(marks))
+        self.done[label] = per_song[label]
+        if not complete:
+            self.write(rows, per_song, complete=False)
+
+    def write(self, rows: dict, per_song: dict, complete: bool, comparisons: dict | None = None) -> None:
+        data = {"summary": rows, **(comparisons or {}), "settings": self.settings, **provenance(),
+                "songs": per_song, "split": self.settings["split"], "subset": self.settings["subset"],
+                "complete": complete}
+        tmp = self.out.with_suffix(".tmp")
+        tmp.write_text(json.dumps(data, indent=2))
+        tmp.replace(self.out)
+
+    def finish(self) -> None:
+        import shutil
+
+        shutil.rmtree(self.cache.parent, ignore_errors=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--split", default="id")
@@ -127,15 +185,27 @@ def main() -> None:
         return
     from rp1m_bench.env import EnvConfig, parse_fingers
 
-    os.environ["RP1M_EXPERT_CACHE"] = tempfile.mkdtemp(prefix="rp1m-expert-cache-")  # start cold
     config = EnvConfig(disabled_fingers=parse_fingers(args.disable_fingers))
     songs = split_songs(args.split, args.subset)
     actors = dict(a.split("=", 1) if "=" in a.split(":")[0] else (a, a) for a in args.actors)
+    settings = {"split": args.split, "subset": args.subset, "actors": actors, "seed": 0,
+                "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count()}
+    out = Path(args.json) if args.json else None
+    state = Resume(out, settings) if out else None
+    os.environ["RP1M_EXPERT_CACHE"] = str(state.cache) if state else tempfile.mkdtemp(prefix="rp1m-expert-cache-")
     rows, per_song, results = {}, {}, {}
     for label, spec in actors.items():
-        results[label] = evaluate(spec, songs, seed=0, config=config, workers=args.workers)
+        if state and label in state.done:
+            print(f"{label}: kept from the interrupted run in {out}")
+            results[label] = [SongResult.from_json(r) for r in state.done[label]]
+        else:
+            if state:
+                state.before_actor()
+            results[label] = evaluate(spec, songs, seed=0, config=config, workers=args.workers)
         rows[label] = {"actor": spec, **summarise(results[label])}
         per_song[label] = [r.to_json() for r in results[label]]
+        if state:
+            state.after_actor(label, rows, per_song, complete=len(rows) == len(actors))
     first = next(iter(actors))
     comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
     cols = ["mean_f1", "median_f1", "share_f1_ge_0.75", "share_f1_ge_0.5", "mean_onset_f1",
@@ -151,12 +221,9 @@ def main() -> None:
         plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")
     if args.plot_cost:
         plot_cost(per_song, args.plot_cost, f"{len(songs)} chunks of split {args.split!r}")
-    if args.json:
-        settings = {"split": args.split, "subset": args.subset, "actors": actors, "seed": 0,
-                    "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count()}
-        with open(args.json, "w") as f:
-            json.dump({"summary": rows, "paired_with_" + first: comparisons, "settings": settings,
-                       **provenance(), "songs": per_song, "split": args.split, "subset": args.subset}, f, indent=2)
+    if state:
+        state.write(rows, per_song, complete=True, comparisons={"paired_with_" + first: comparisons})
+        state.finish()
 
 
 if __name__ == "__main__":

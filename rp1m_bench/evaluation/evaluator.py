@@ -58,6 +58,12 @@ class SongResult:
             out["error"] = self.error
         return out
 
+    @classmethod
+    def from_json(cls, data: dict) -> "SongResult":
+        """The result `to_json` wrote (its CPU seconds rounded to the millisecond)."""
+        return cls(data["song"], data["seed"], {k: data[k] for k in METRIC_KEYS if k in data}, data["steps"],
+                   data["nonfinite_actions"], data["clipped_actions"], data["cpu_seconds"], data.get("error"))
+
 
 def evaluate_song(
     actor_spec: str | Actor,
