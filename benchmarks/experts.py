@@ -127,16 +127,13 @@ class Resume:
             if earlier["settings"] != settings or earlier["commit"] != self.commit or earlier.get("dirty"):
                 raise SystemExit(f"{out}: an unfinished run of other settings, another commit or an uncommitted tree "
                                  f"({earlier['commit']}); delete it to start over")
-            self.done = earlier["songs"]
+            self.done = earlier["songs"]  # the actors finished, a prefix of `actors`
         elif self.cache.parent.exists():  # a new run: start cold
             shutil.rmtree(self.cache.parent)
         self.cache.mkdir(parents=True, exist_ok=True)
-
-    def before_actor(self) -> None:
-        """Deletes what an actor killed in flight added to the cache."""
         marks = json.loads(self.marks.read_text()) if self.marks.exists() else {}
-        keep = set(marks[list(self.done)[-1]]) if self.done else set()
-        for path in self.cache.iterdir():
+        keep = set(marks.get(list(self.done)[-1], ())) if self.done else set()
+        for path in self.cache.iterdir():  # what the actor killed in flight added
             if path.name not in keep:
                 path.unlink()
 
@@ -199,12 +196,10 @@ def main() -> None:
             print(f"{label}: kept from the interrupted run in {out}")
             results[label] = [SongResult.from_json(r) for r in state.done[label]]
         else:
-            if state:
-                state.before_actor()
             results[label] = evaluate(spec, songs, seed=0, config=config, workers=args.workers)
         rows[label] = {"actor": spec, **summarise(results[label])}
         per_song[label] = [r.to_json() for r in results[label]]
-        if state:
+        if state and label not in state.done:
             state.after_actor(label, rows, per_song, complete=len(rows) == len(actors))
     first = next(iter(actors))
     comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
