@@ -15,6 +15,7 @@ COLUMNS = [  # key, header, numeric
     ("method", "method", False), ("policy", "policy", False), ("songs", "training songs", True),
     ("id_f1", "in-distribution F1", True), ("ood_f1", "out-of-distribution F1", True),
     ("ood_onset_f1", "OOD onset F1", True), ("inference", "inference", False), ("code", "code", False),
+    ("file", "submission", False),  # its name carries the recipe of a grid's cell (e.g. -dart-k8-)
 ]
 
 
