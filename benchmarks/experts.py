@@ -8,10 +8,14 @@ core. Every actor after the first is also compared with the first, song by song 
 F1 difference and its standard error). The planned expert's precompute cache starts empty in a
 temporary folder, so a spec with `cache=off` (or the first pass of one with the cache on) is
 the cold cost, and a later pass of the same spec the cost with the song's plan and IK targets
-cached. The earlier expert is `expert:ik=trf,search=every,cache=off`:
+cached. The earlier expert is `expert:search=every,cache=off`:
 
-    benchmarks/experts.py --split train --actors before=expert:ik=trf,search=every,cache=off \
+    benchmarks/experts.py --split train --actors before=expert:search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
+
+`--compare FILE --reference LABEL` compares every actor of an earlier --json result with another
+of its actors than the first, song by song, and adds the comparison to the file
+(`paired_with_<LABEL>`).
 
 With --json the run resumes: the file is written after every actor (`"complete": false` until the
 last), and a run with the same settings at the same commit keeps the actors it finished and their
@@ -60,11 +64,14 @@ def paired(results, reference) -> dict:
     """Returns the mean per-song F1 difference from the reference actor and its standard error."""
     ref = {r.song: r.metrics["f1"] for r in reference if r.error is None}
     diff = np.array([r.metrics["f1"] - ref[r.song] for r in results if r.error is None and r.song in ref])
+    ref_cpu = {r.song: r.cpu_seconds for r in reference if r.error is None and r.cpu_seconds > 0}
+    cost = np.array([r.cpu_seconds / ref_cpu[r.song] for r in results if r.error is None and r.song in ref_cpu])
     ge = lambda rs: np.mean([r.metrics["f1"] >= 0.75 for r in rs if r.error is None and r.song in ref])  # noqa: E731
     return {"songs": len(diff), "mean_f1_diff": float(diff.mean()),
             "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
             "share_ge_0.75_diff": float(ge(results) - ge(reference)),
-            "songs_better": int(np.sum(diff > 0)), "songs_worse": int(np.sum(diff < 0))}
+            "songs_better": int(np.sum(diff > 0)), "songs_worse": int(np.sum(diff < 0)),
+            "cpu_ratio_median": float(np.median(cost)) if len(cost) else None}  # this actor's CPU / the reference's
 
 
 def plot_distribution(per_song: dict[str, list[dict]], path: str, title: str) -> None:
@@ -109,6 +116,30 @@ def plot_cost(per_song: dict[str, list[dict]], path: str, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def print_comparisons(comparisons: dict, reference: str) -> None:
+    for label, c in comparisons.items():
+        ratio = f", CPU x{c['cpu_ratio_median']:.2f} (median per song)" if c.get("cpu_ratio_median") else ""
+        print(f"{label} - {reference}: F1 {c['mean_f1_diff']:+.4f} ± {c['mean_f1_diff_se'] or 0:.4f} (s.e., paired), "
+              f"better on {c['songs_better']}, worse on {c['songs_worse']} of {c['songs']}{ratio}")
+
+
+def compare(path: Path, reference: str | None) -> None:
+    """Adds `paired_with_<reference>` (every other actor against it) to a finished --json result."""
+    data = json.loads(path.read_text())
+    if data.get("complete") is False:
+        raise SystemExit(f"{path}: an unfinished run; finish it first")
+    results = {label: [SongResult.from_json(r) for r in rows] for label, rows in data["songs"].items()}
+    reference = reference or next(iter(results))
+    if reference not in results:
+        raise SystemExit(f"{path}: no actor {reference!r}; it has {', '.join(results)}")
+    comparisons = {label: paired(rs, results[reference]) for label, rs in results.items() if label != reference}
+    print_comparisons(comparisons, reference)
+    data["paired_with_" + reference] = comparisons
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    tmp.replace(path)
 
 
 class Resume:
@@ -171,7 +202,13 @@ def main() -> None:
     parser.add_argument("--plot", default=None, help="write a per-chunk F1 histogram PNG here")
     parser.add_argument("--plot-cost", default=None, help="write per-chunk F1 against CPU-seconds here")
     parser.add_argument("--replot", default=None, help="only draw the plots from this earlier --json result")
+    parser.add_argument("--compare", default=None, help="only compare the actors of this earlier --json result "
+                        "with --reference, and add that to the file")
+    parser.add_argument("--reference", default=None, help="the actor --compare compares the others with")
     args = parser.parse_args()
+    if args.compare:
+        compare(Path(args.compare), args.reference)
+        return
     if args.replot:
         data = json.loads(Path(args.replot).read_text())
         title = f"{len(next(iter(data['songs'].values())))} chunks of split {data['split']!r}"
@@ -209,9 +246,7 @@ def main() -> None:
     print(f"{'actor':10s} " + " ".join(f"{c:>14s}" for c in cols))
     for label, row in rows.items():
         print(f"{label:10s} " + " ".join(f"{row[c]:14.3f}" for c in cols))
-    for label, c in comparisons.items():
-        print(f"{label} - {first}: F1 {c['mean_f1_diff']:+.4f} ± {c['mean_f1_diff_se'] or 0:.4f} (s.e., paired), "
-              f"better on {c['songs_better']}, worse on {c['songs_worse']} of {c['songs']}")
+    print_comparisons(comparisons, first)
     if args.plot:
         plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")
     if args.plot_cost:
