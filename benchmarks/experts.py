@@ -15,7 +15,8 @@ cached. The earlier expert is `expert:search=every,cache=off`:
 
 `--compare FILE --reference LABEL` compares every actor of an earlier --json result with another
 of its actors than the first, song by song, and adds the comparison to the file
-(`paired_with_<LABEL>`).
+(`paired_with_<LABEL>`); `--reference OTHER.json:LABEL` takes the reference from another run (pair
+across runs only where an actor both ran scored the same on every song, as the README says).
 
 With --json the run resumes: the file is written after every actor (`"complete": false` until the
 last), and a run with the same settings at the same commit keeps the actors it finished and their
@@ -132,9 +133,14 @@ def compare(path: Path, reference: str | None) -> None:
         raise SystemExit(f"{path}: an unfinished run; finish it first")
     results = {label: [SongResult.from_json(r) for r in rows] for label, rows in data["songs"].items()}
     reference = reference or next(iter(results))
-    if reference not in results:
-        raise SystemExit(f"{path}: no actor {reference!r}; it has {', '.join(results)}")
-    comparisons = {label: paired(rs, results[reference]) for label, rs in results.items() if label != reference}
+    source, label = (reference.rsplit(":", 1) if ".json:" in reference else (None, reference))
+    pool = results
+    if source is not None:
+        other = json.loads(Path(source).read_text())
+        pool = {k: [SongResult.from_json(r) for r in rows] for k, rows in other["songs"].items()}
+    if label not in pool:
+        raise SystemExit(f"{source or path}: no actor {label!r}; it has {', '.join(pool)}")
+    comparisons = {k: paired(rs, pool[label]) for k, rs in results.items() if source is not None or k != label}
     print_comparisons(comparisons, reference)
     data["paired_with_" + reference] = comparisons
     tmp = path.with_suffix(".tmp")
