@@ -39,6 +39,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
+from rp1m_bench.atomic import write_file
 from rp1m_bench.evaluation import evaluate
 from rp1m_bench.evaluation.evaluator import SongResult
 from rp1m_bench.music.splits import split_songs
@@ -119,6 +120,10 @@ def plot_cost(per_song: dict[str, list[dict]], path: str, title: str) -> None:
     plt.close(fig)
 
 
+def write_json(path: Path, data: dict) -> None:
+    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2)))
+
+
 def print_comparisons(comparisons: dict, reference: str) -> None:
     for label, c in comparisons.items():
         ratio = f", CPU x{c['cpu_ratio_median']:.2f} (median per song)" if c.get("cpu_ratio_median") else ""
@@ -143,9 +148,7 @@ def compare(path: Path, reference: str | None) -> None:
     comparisons = {k: paired(rs, pool[label]) for k, rs in results.items() if source is not None or k != label}
     print_comparisons(comparisons, reference)
     data["paired_with_" + reference] = comparisons
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    tmp.replace(path)
+    write_json(path, data)
 
 
 class Resume:
@@ -186,9 +189,7 @@ class Resume:
         data = {"summary": rows, **(comparisons or {}), "settings": self.settings, **provenance(),
                 "songs": per_song, "split": self.settings["split"], "subset": self.settings["subset"],
                 "complete": complete}
-        tmp = self.out.with_suffix(".tmp")
-        tmp.write_text(json.dumps(data, indent=2))
-        tmp.replace(self.out)
+        write_json(self.out, data)
 
     def finish(self) -> None:
         import shutil

@@ -35,21 +35,15 @@ def script_json(data) -> str:
 RECORDS = "verified"  # the folder of verification records beside submissions/
 
 
-def _records(folder: Path) -> dict[str, dict]:
-    """Returns the verification records in `folder/verified`, by the sha256 of the submission they verified."""
-    out = {}
+def _records(folder: Path) -> tuple[dict[str, dict], dict[str, dict]]:
+    """Returns the verification records in `folder/verified`, by the sha256 of the submission they
+    verified and by file name (a submission's record shares its name)."""
+    by_sha, by_name = {}, {}
     for path in sorted((Path(folder) / RECORDS).glob("*.json")):
         record = json.loads(path.read_text())
-        if record.get("schema") == RECORD_SCHEMA:
-            out[record["submission_sha256"]] = record
-    return out
-
-
-def _record_named(folder: Path, name: str) -> dict | None:
-    """The verification record beside a submission under its name, if there is one."""
-    path = Path(folder) / RECORDS / name
-    record = json.loads(path.read_text()) if path.exists() else None
-    return record if isinstance(record, dict) and record.get("schema") == RECORD_SCHEMA else None
+        if isinstance(record, dict) and record.get("schema") == RECORD_SCHEMA:
+            by_sha[record["submission_sha256"]] = by_name[path.name] = record
+    return by_sha, by_name
 
 
 def record_problem(record: dict | None, submission_sha256: str) -> str | None:
@@ -69,12 +63,12 @@ def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
     verification record measured (best out-of-distribution F1 first), never what was claimed; a
     submission without a record of its exact bytes at the benchmark's seed is listed as unverified,
     without scores."""
-    records = _records(folder)
+    records, named = _records(folder)
     rows, unverified = [], []
     for path in sorted((Path(folder) / "submissions").glob("*.json")):
         data = read_submission(path)
         sha = file_sha256(path)
-        record = records.get(sha) or _record_named(folder, path.name)  # the latter tells an edited file
+        record = records.get(sha) or named.get(path.name)  # the latter tells an edited file
         why = record_problem(record, sha)
         if why is not None:
             unverified.append({"method": data["method"], "policy": data["policy"], "file": path.name, "why": why})
