@@ -436,7 +436,8 @@ def test_expert_options_are_checked():
                        ("expert:cache=forever", "forever"), ("expert:budget=x", "'x'"),
                        ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'"),
                        ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0"),
-                       ("expert:miss_patience=0", "miss_patience must be at least 1")):
+                       ("expert:miss_patience=0", "miss_patience must be at least 1"),
+                       ("expert:ik=newton", "unknown IK solver 'newton'")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").hold is False
@@ -458,3 +459,50 @@ def test_fingertip_jacobian_matches_finite_differences():
         step[i] = 1e-6
         numeric[:, i] = (kin.fingertips(u + step) - kin.fingertips(u - step)).ravel() / 2e-6
     np.testing.assert_allclose(jac, numeric, atol=1e-6)
+
+
+def test_trf_solve_is_scipy_least_squares_to_the_bit():
+    """`trf.solve` against `least_squares(method="trf")` on bounded nonlinear problems shaped like
+    the IK's (19 variables, a few soft priors), with bounds tight enough that steps reflect off
+    them and truncated at the IK's evaluation budgets: the same solution to the last bit."""
+    from scipy.optimize import least_squares
+
+    from rp1m_bench.experts import trf
+
+    rng = np.random.default_rng(0)
+    at_bound = 0
+    for case in range(60):
+        n, m = 19, 15 + case % 4
+        a = rng.normal(size=(m, n))
+        b = rng.normal(size=m) * 2
+        low = -rng.uniform(0.05, 1.0, n)
+        high = rng.uniform(0.05, 1.0, n)
+
+        def fun(x):
+            return a @ np.tanh(x) + 0.3 * np.sin(3 * x[:m]) - b
+
+        def jac(x):
+            j = a * (1 - np.tanh(x) ** 2)
+            j[np.arange(m), np.arange(m)] += 0.9 * np.cos(3 * x[:m])
+            return j
+
+        x0 = np.clip(rng.normal(size=n) * 0.5, low, high)
+        budget = (12, 36, 100)[case % 3]
+        ours = trf.solve(fun, jac, x0, low, high, budget)
+        theirs = least_squares(fun, x0, jac=jac, bounds=(low, high), method="trf", max_nfev=budget).x
+        assert np.array_equal(ours, theirs), f"case {case}: max difference {np.abs(ours - theirs).max():.3g}"
+        at_bound += np.any(np.minimum(ours - low, high - ours) < 1e-6)
+    assert at_bound >= 20  # the bounded branches (reflection, step back from a bound) were taken
+
+
+def test_the_ik_precompute_is_the_same_with_either_solver():
+    """A song's whole IK precompute with `expert:ik=scipy` (least_squares itself) and the default
+    `trf.solve`: the same targets and left-out notes, bit for bit."""
+    env = PianoEnv(TWINKLE)
+    out = []
+    for ik in ("scipy", "trf"):
+        env.reset(seed=0)
+        expert = make_actor(f"expert:ik={ik},cache=off")
+        expert.reset(env, 0)
+        out.append((expert._targets, expert.skipped_keys))
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])

@@ -51,7 +51,7 @@ class Precompute:
 def _code_version() -> str:
     """Returns a hash of the source of every module the precompute runs."""
     h = hashlib.sha1()
-    for name in ("kinematics.py", "plan.py", "planned.py"):
+    for name in ("kinematics.py", "plan.py", "planned.py", "trf.py"):
         h.update((Path(__file__).parent / name).read_bytes())
     return h.hexdigest()
 

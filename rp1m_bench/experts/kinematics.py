@@ -7,6 +7,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from rp1m_bench.env.scene import N_HAND_ACTUATORS, Scene
+from rp1m_bench.experts import trf
+
+SOLVERS = ("trf", "scipy")  # the same method and solutions; `trf.solve` without least_squares' per-call cost
 
 
 class HandKinematics:
@@ -15,7 +18,10 @@ class HandKinematics:
     A tendon actuator (the coupled J1+J2 of a finger) is spread equally over its two joints.
     """
 
-    def __init__(self, scene: Scene, hand: int) -> None:
+    def __init__(self, scene: Scene, hand: int, solver: str = "trf") -> None:
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown IK solver {solver!r}; known: {', '.join(SOLVERS)}")
+        self.solver = solver
         m = scene.model
         self.model = m
         self.data = mujoco.MjData(m)
@@ -85,6 +91,8 @@ class HandKinematics:
         those actuators softly toward the values. Bounded trust-region least squares (scipy's
         "trf") from u0, at most `iterations` evaluations: unlike damped least squares clipped to
         the joint limits, it does not stall when a joint reaches its limit (a stretched hand).
+        `solver="scipy"` calls `least_squares` itself, "trf" (the default) `trf.solve`, which
+        runs the same iterations to the same bits at a fraction of the cost.
         (A projected Levenberg–Marquardt in numpy was tried: 2.7x cheaper, lower residuals, but
         its postures played 0.012-0.025 F1 worse on 17 pool songs.)
         """
@@ -114,7 +122,10 @@ class HandKinematics:
             return np.vstack([jac, prior_rows])
 
         start = np.clip(u0, self.low, self.high)
-        u = least_squares(residual, start, jac=jacobian, bounds=(self.low, self.high), method="trf",
-                          max_nfev=iterations).x
+        if self.solver == "trf":
+            u = trf.solve(residual, jacobian, start, self.low, self.high, iterations)
+        else:
+            u = least_squares(residual, start, jac=jacobian, bounds=(self.low, self.high), method="trf",
+                              max_nfev=iterations).x
         tips = self.fingertips(u)
         return u, np.clip(tips, lower, upper) - tips

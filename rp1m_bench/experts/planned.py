@@ -54,7 +54,10 @@ class PlannedExpert:
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
+        ik: str = "trf",
     ) -> None:
+        if ik not in kinematics.SOLVERS:
+            raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
         if search not in SEARCHES:
@@ -74,6 +77,7 @@ class PlannedExpert:
         self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
         self.horizon = horizon
         self.ik_iterations = ik_iterations
+        self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
         self._trackers: dict[int, ServoTracker] = {}
 
@@ -81,7 +85,7 @@ class PlannedExpert:
         self.env = env
         self._rng = np.random.default_rng(seed)
         scene, data = env.scene, env.data
-        self._kin = [HandKinematics(scene, h) for h in (0, 1)]
+        self._kin = [HandKinematics(scene, h, self.ik) for h in (0, 1)]
         for kin in self._kin:
             kin.set_base(data.qpos)
         points = data.geom_xpos[scene.key_geom] + scene.key_press_offset
@@ -94,7 +98,7 @@ class PlannedExpert:
         self._points = points
         song = env.song
         disabled = tuple(env.config.disabled_fingers)
-        settings = {"ik_iterations": self.ik_iterations,
+        settings = {"ik_iterations": self.ik_iterations, "ik": self.ik,
                     **cache.constants(sys.modules[__name__], plan_module, kinematics)}
         k = cache.key(song.notes, data.qpos, points, disabled, settings)
         entry = cache.load(k, self.cache)
