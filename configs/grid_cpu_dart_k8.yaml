@@ -5,9 +5,12 @@
 # subsets are nested. BC-MLP trains 30k steps x 1024 (30.7M samples; both 150-song seeds peaked at
 # 25k-30k steps in data_recipe_150_k8*.json), about 10 min per cell at 52k samples/s (bf16 on AMX);
 # BeT and DP-T as in grid_cpu_dart.yaml. Regenerate with:
-#   rp1m-bench collect --songs 150 --rollouts 8 --expert expert --dart-noise 0.05 --root runs/dart150_k8/rp1m
+#   rp1m-bench collect --songs 150 --rollouts 8 --expert expert:firm=0.95 --dart-noise 0.05 --root runs/dart150_k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_dart_k8.yaml --root runs/dart150_k8/rp1m --no-collect \
 #       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid
+# (the committed dataset was collected at 6af4334, whose default `expert` settled at firmness 0.95; today's
+# default is 0.8. Physics bits differ across CPU models, so only an Intel Xeon like the one that collected it
+# can hope to reproduce its content hash 892442dc…; `rp1m-bench benchmark` refuses to mix cells of two datasets.)
 bc-mlp:
   steps: 30000
   seeds: [0, 1]

@@ -43,6 +43,8 @@ class OneStepRefiner:
     that helped neither (`miss_patience` in a row while a planned due key is still up); with
     hold_settled, a settled hand keeps its best correction in the later trials.
     search="every" tries every correction at every step (the expert's earlier search).
+    (Trying the last step's kept corrections first, right after the tracked controls, was tried:
+    -0.0075 +- 0.0045 F1 on the first 25 pool songs, paired, for 2% less CPU.)
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
