@@ -5,9 +5,9 @@ runs it with an analytic Jacobian, dense exact trust-region steps, linear loss, 
 scale and the default tolerances: the same iterations, the same floating-point operations in the
 same order (scipy's own LAPACK `gesdd` for the SVD), so the same solution to the bit. What it
 drops is the generality around them (argument checks, the `VectorFunction` wrapper, sparse and
-robust-loss branches), which dominates the cost of a 19-variable problem with ~12 evaluations:
-the expert's whole-song IK precompute is most of a song's first rollout
-(`benchmarks/ik_speed.py` measures both side by side; `tests/test_kinematics.py` pins identity).
+robust-loss branches), which dominates the cost of a 19-variable problem with ~12 evaluations
+(the expert's whole-song IK precompute was about half of a song's first rollout).
+`benchmarks/ik_speed.py` measures both side by side; `tests/test_experts.py` pins the identity.
 """
 
 from __future__ import annotations
