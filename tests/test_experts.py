@@ -461,38 +461,49 @@ def test_fingertip_jacobian_matches_finite_differences():
     np.testing.assert_allclose(jac, numeric, atol=1e-6)
 
 
-def test_trf_solve_is_scipy_least_squares_to_the_bit():
+def test_trf_solve_is_scipy_least_squares_to_the_bit(monkeypatch):
     """`trf.solve` against `least_squares(method="trf")` on bounded nonlinear problems shaped like
-    the IK's (19 variables, a few soft priors), with bounds tight enough that steps reflect off
-    them and truncated at the IK's evaluation budgets: the same solution to the last bit."""
+    the IK's (19 variables, fewer or more residuals than that, a start at zero), with bounds tight
+    enough that trust-region steps leave the box (the reflected and gradient steps are then
+    candidates), a residual that is NaN in part of the box, and the IK's evaluation budgets: the
+    same solution to the last bit."""
     from scipy.optimize import least_squares
 
     from rp1m_bench.experts import trf
 
+    select = trf._select_step
+    counts = {"bounded": 0, "not_trust_region": 0}
+
+    def counting(x, J_h, diag_h, g_h, p, p_h, d, delta, lb, ub, theta):
+        outside = not np.all((x + p >= lb) & (x + p <= ub))
+        step, *rest = select(x, J_h, diag_h, g_h, p, p_h, d, delta, lb, ub, theta)
+        counts["bounded"] += outside
+        counts["not_trust_region"] += step is not p  # the reflected or the gradient step won
+        return (step, *rest)
+
+    monkeypatch.setattr(trf, "_select_step", counting)
     rng = np.random.default_rng(0)
-    at_bound = 0
-    for case in range(60):
-        n, m = 19, 15 + case % 4
+    for case in range(80):
+        n, m = 19, 15 + case % 10
         a = rng.normal(size=(m, n))
         b = rng.normal(size=m) * 2
         low = -rng.uniform(0.05, 1.0, n)
         high = rng.uniform(0.05, 1.0, n)
+        x0 = np.zeros(n) if case % 5 == 0 else np.clip(rng.normal(size=n) * 0.5, low, high)
+        poison = x0[0] + 0.2 * (high[0] - x0[0]) if case % 4 == 3 else np.inf  # NaN beyond, along x[0]
 
         def fun(x):
-            return a @ np.tanh(x) + 0.3 * np.sin(3 * x[:m]) - b
+            r = a @ np.tanh(x) + 0.3 * np.sin(3 * x).sum() / n - b
+            return np.full(m, np.nan) if x[0] > poison else r
 
         def jac(x):
-            j = a * (1 - np.tanh(x) ** 2)
-            j[np.arange(m), np.arange(m)] += 0.9 * np.cos(3 * x[:m])
-            return j
+            return a * (1 - np.tanh(x) ** 2) + 0.9 * np.cos(3 * x) / n
 
-        x0 = np.clip(rng.normal(size=n) * 0.5, low, high)
         budget = (12, 36, 100)[case % 3]
         ours = trf.solve(fun, jac, x0, low, high, budget)
         theirs = least_squares(fun, x0, jac=jac, bounds=(low, high), method="trf", max_nfev=budget).x
         assert np.array_equal(ours, theirs), f"case {case}: max difference {np.abs(ours - theirs).max():.3g}"
-        at_bound += np.any(np.minimum(ours - low, high - ours) < 1e-6)
-    assert at_bound >= 20  # the bounded branches (reflection, step back from a bound) were taken
+    assert counts["bounded"] >= 100 and counts["not_trust_region"] >= 20, counts
 
 
 def test_the_ik_precompute_is_the_same_with_either_solver():

@@ -28,6 +28,6 @@ def make_expert_actor(arg: str) -> PlannedExpert:
     if unknown:
         raise ActorError(f"expert options are {', '.join(k + '=' for k in OPTIONS)}; got {sorted(unknown)}")
     try:
-        return PlannedExpert(**{k: OPTIONS[k](v) for k, v in options.items()})  # it checks cache and search
+        return PlannedExpert(**{k: OPTIONS[k](v) for k, v in options.items()})  # it checks its options' values
     except ValueError as exc:
         raise ActorError(f"expert options: {exc}") from None

@@ -56,7 +56,7 @@ class PlannedExpert:
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
         ik: str = "trf",
     ) -> None:
-        if ik not in kinematics.SOLVERS:
+        if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")

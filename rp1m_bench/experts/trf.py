@@ -7,7 +7,10 @@ same order (scipy's own LAPACK `gesdd` for the SVD), so the same solution to the
 drops is the generality around them (argument checks, the `VectorFunction` wrapper, sparse and
 robust-loss branches), which dominates the cost of a 19-variable problem with ~12 evaluations
 (the expert's whole-song IK precompute was about half of a song's first rollout).
-`benchmarks/ik_speed.py` measures both side by side; `tests/test_experts.py` pins the identity.
+`benchmarks/ik_speed.py` measures both side by side; `tests/test_experts.py` pins the identity
+(checked against scipy 1.17.1; a scipy that changes its trf would fail that test). Only the
+failure paths differ: bad bounds or a start outside them raise ValueError up front, and a failed
+SVD raises LinAlgError.
 """
 
 from __future__ import annotations
@@ -19,17 +22,17 @@ from scipy.linalg import get_lapack_funcs
 from scipy.linalg.lapack import _compute_lwork  # what scipy.linalg.svd sizes gesdd's workspace with
 
 EPS = np.finfo(float).eps
-_GESDD: dict[tuple[int, int], tuple] = {}  # (m, n) -> (gesdd, lwork)
+_GESDD: dict[tuple, tuple] = {}  # (shape, dtype) -> (gesdd, lwork)
 
 
 def _svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`scipy.linalg.svd(a, full_matrices=False)` (gesdd), with the workspace query done once per shape."""
     shape = a.shape
-    if shape not in _GESDD:
+    if (shape, a.dtype) not in _GESDD:
         gesdd, gesdd_lwork = get_lapack_funcs(("gesdd", "gesdd_lwork"), (a,), ilp64="preferred")
-        _GESDD[shape] = gesdd, _compute_lwork(gesdd_lwork, shape[0], shape[1], compute_uv=True,
-                                              full_matrices=False)
-    gesdd, lwork = _GESDD[shape]
+        _GESDD[shape, a.dtype] = gesdd, _compute_lwork(gesdd_lwork, shape[0], shape[1], compute_uv=True,
+                                                       full_matrices=False)
+    gesdd, lwork = _GESDD[shape, a.dtype]
     u, s, vt, info = gesdd(a, compute_uv=True, lwork=lwork, full_matrices=False, overwrite_a=False)
     if info != 0:
         raise np.linalg.LinAlgError(f"SVD did not converge (gesdd info {info})")
@@ -220,10 +223,15 @@ def _select_step(x, J_h, diag_h, g_h, p, p_h, d, delta, lb, ub, theta):
 def solve(fun, jac, x0, lb, ub, max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-8) -> np.ndarray:
     """Returns `least_squares(fun, x0, jac, (lb, ub), method="trf", max_nfev=...).x`.
 
-    lb < ub, finite, and x0 within them; fun(x) returns the (m,) residuals and jac(x) their
-    (m, n) Jacobian, each a fresh array.
+    lb < ub, finite, and x0 within them (ValueError otherwise: scipy would take another branch or
+    raise); fun(x) returns the (m,) residuals and jac(x) their (m, n) Jacobian, each a fresh array.
     """
-    x = _strictly_feasible(np.asarray(x0, dtype=float), lb, ub)
+    x = np.asarray(x0, dtype=float)
+    if not (np.all(np.isfinite(lb)) and np.all(np.isfinite(ub)) and np.all(lb < ub)):
+        raise ValueError("trf.solve needs finite bounds with lb < ub")
+    if not np.all((x >= lb) & (x <= ub)):
+        raise ValueError("trf.solve: the initial guess is outside the bounds")
+    x = _strictly_feasible(x, lb, ub)
     f = fun(x)
     if not np.all(np.isfinite(f)):
         raise ValueError("Residuals are not finite in the initial point.")
@@ -239,13 +247,11 @@ def solve(fun, jac, x0, lb, ub, max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-8) -> np
     f_augmented = np.zeros(m + n)
     J_augmented = np.empty((m + n, n))
     alpha = 0.0
-    status = None
+    done = False  # scipy's ftol or xtol termination test was met
     while True:
         v, dv = _scaling(x, g, lb, ub)
         g_norm = np.max(np.abs(g * v))
-        if g_norm < gtol:
-            status = 1
-        if status is not None or nfev == max_nfev:
+        if done or g_norm < gtol or nfev == max_nfev:
             break
         d = v**0.5
         diag_h = g * dv
@@ -288,7 +294,7 @@ def solve(fun, jac, x0, lb, ub, max_nfev, ftol=1e-8, xtol=1e-8, gtol=1e-8) -> np
             ftol_ok = actual_reduction < ftol * cost and ratio > 0.25
             xtol_ok = _norm(step) < xtol * (xtol + _norm(x))
             if ftol_ok or xtol_ok:
-                status = 4 if ftol_ok and xtol_ok else 2 if ftol_ok else 3
+                done = True
                 break
             alpha *= delta / delta_new
             delta = delta_new
