@@ -47,7 +47,8 @@ class OneStepRefiner:
     -0.0075 +- 0.0045 F1 on the first 25 pool songs, paired, for 2% less CPU. Keeping `miss_patience`
     only for due keys already at least 10% / 30% / 60% down in the best outcome was tried: it kept
     +0.0038 / +0.0037 / +0.0006 of `miss_patience=99`'s +0.0070 over the default on those songs for
-    6% / 9% / 11% less CPU than it: keys barely moving are the ones its extra corrections win.)
+    6% / 9% / 11% less CPU than it: keys barely moving are the ones its extra corrections win.
+    benchmarks/results/expert_carry_pool25_rejected.json, expert_near_pool25_rejected.json.)
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
