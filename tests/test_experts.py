@@ -400,6 +400,21 @@ def test_patience_ends_a_search_that_stops_helping():
     assert simulated["patience=1"] < simulated["patience=1,miss_patience=99"] < simulated["patience=99"]
 
 
+def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
+    """aimed=A: with nothing stopping the search early, each step simulates the tracked controls,
+    up to A corrections aimed at the last outcome's mistakes, and the ten fixed corrections; more
+    aimed corrections, more simulations, and aimed=0 exactly eleven a step."""
+    env = PianoEnv(TWINKLE)
+    simulated = {}
+    for aimed in (0, 2, 4):
+        expert = make_actor(f"expert:aimed={aimed},firm=9,patience=99,budget=99")
+        rollout(env, expert, seed=0, max_steps=120)
+        assert expert.refiner.aimed == aimed
+        simulated[aimed] = expert.refiner.simulated
+    assert simulated[0] % 11 == 0
+    assert simulated[0] < simulated[2] < simulated[4] <= simulated[0] // 11 * 15
+
+
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
     """`offer_step` is a hint: another action, or a state changed after the offer, simulates."""
     env = PianoEnv(TWINKLE)

@@ -54,7 +54,7 @@ class PlannedExpert:
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-        ik: str = "trf",
+        ik: str = "trf", aimed: int | None = None,
     ) -> None:
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
@@ -65,6 +65,8 @@ class PlannedExpert:
         for name, value in (("patience", patience), ("miss_patience", miss_patience)):
             if value is not None and value < 1:
                 raise ValueError(f"{name} must be at least 1 (fruitless corrections before a search stops), got {value}")
+        if aimed is not None and aimed < 0:
+            raise ValueError(f"aimed must be at least 0 (aimed corrections the gated search tries first), got {aimed}")
         self.hold = hold  # the gated search keeps a settled hand's best correction
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
@@ -75,6 +77,7 @@ class PlannedExpert:
         self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine.FINE_SHAPING)
         self.patience = patience  # corrections in a row that help no unsettled hand end the search (None: refine.PATIENCE)
         self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
+        self.aimed = aimed  # chained corrections aimed at the last outcome's mistakes, tried first (None: refine.GATED_AIMED)
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
@@ -115,7 +118,7 @@ class PlannedExpert:
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
         self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
-                                      self.miss_patience)
+                                      self.miss_patience, self.aimed)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

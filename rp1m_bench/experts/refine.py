@@ -25,7 +25,7 @@ SEARCHES = ("gated", "every")
 # press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101, wrist +0.12 88 + 19,
 # wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
 GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
-GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first
+GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
 # A press this firm and clean is not searched further (see `_settled`). 0.8, not the earlier 0.95:
 # on the 150-song pool, side by side, the same F1 (-0.0001 +- 0.0018 paired) for 9% less CPU
@@ -41,7 +41,9 @@ class OneStepRefiner:
     half-pressed neighbour), trying the corrections that most often won first; it stops when
     both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
     that helped neither (`miss_patience` in a row while a planned due key is still up); with
-    hold_settled, a settled hand keeps its best correction in the later trials.
+    hold_settled, a settled hand keeps its best correction in the later trials. `aimed` (default
+    GATED_AIMED) is how many corrections aimed at the last outcome's mistakes, each built on the one
+    before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
     search="every" tries every correction at every step (the expert's earlier search).
     (Trying the last step's kept corrections first, right after the tracked controls, was tried:
     -0.0075 +- 0.0045 F1 on the first 25 pool songs, paired, for 2% less CPU. Keeping `miss_patience`
@@ -52,7 +54,8 @@ class OneStepRefiner:
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
-                 firm: float | None = None, patience: int | None = None, miss_patience: int | None = None) -> None:
+                 firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
+                 aimed: int | None = None) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         self.scene = scene
@@ -71,6 +74,7 @@ class OneStepRefiner:
         self.patience = PATIENCE if patience is None else patience
         # the patience while a hand's best outcome still leaves a planned due key up (None: `patience`)
         self.miss_patience = self.patience if miss_patience is None else miss_patience
+        self.aimed = GATED_AIMED if aimed is None else aimed  # the gated search's chained aimed corrections
         self.simulated = 0  # one-step simulations so far (for cost accounting)
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -223,7 +227,7 @@ class OneStepRefiner:
 
     def _search_gated(self, make_candidates, trial, targeted, best) -> None:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
-        corrections: first up to GATED_AIMED aimed at the last outcome's mistakes, each built on
+        corrections: first up to `aimed` aimed at the last outcome's mistakes, each built on
         the one before, then the others in the order of how often each won the full search on
         pool songs; it stops after `budget` corrections, or after `patience` in a row that improve
         no unsettled hand (the mistake is one no correction fixes; `miss_patience` while a hand's
@@ -238,7 +242,7 @@ class OneStepRefiner:
                 return True
             return misses >= (self.miss_patience if any(b[4] for b in best) else self.patience)
 
-        while tried < GATED_AIMED and not done():
+        while tried < self.aimed and not done():
             aimed = targeted(delta, outcome)
             if np.array_equal(aimed, delta):  # nothing wrong to aim at (an unclean press)
                 break
