@@ -10,7 +10,8 @@
 #       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid
 # (the committed dataset was collected at 6af4334, whose default `expert` settled at firmness 0.95; today's
 # default is 0.8. Physics bits differ across CPU models, so only an Intel Xeon like the one that collected it
-# can hope to reproduce its content hash 892442dc…; `rp1m-bench benchmark` refuses to mix cells of two datasets.)
+# can hope to reproduce its content hash 892442dc…; `rp1m-bench benchmark` refuses to mix cells of two datasets.
+# Checked 2026-12-18 on an Intel Xeon at code 2703e75: this collect gave the same content hash.)
 bc-mlp:
   steps: 30000
   seeds: [0, 1]
