@@ -53,8 +53,9 @@ class OneStepRefiner:
     benchmarks/results/expert_carry_pool25_rejected.json, expert_near_pool25_rejected.json.)
     `aimed=4,hold=off,miss_patience=99` plays like search="every" (-0.0015 +- 0.0020 on the 150-song
     pool, paired, 0.810 against its 0.807 with the little fingers disabled) for 1.35x the default's
-    CPU, 0.36x search="every"'s (median per-song ratios): the chained aimed corrections are what the gated default lacks
-    (benchmarks/results/expert_pool150_aimed_intel.json, expert_id_4fingers_aimed*_intel.json).
+    CPU, 0.36x search="every"'s (median per-song ratios): the chained aimed corrections are what the
+    gated default lacks (benchmarks/results/expert_pool150_aimed_intel.json,
+    expert_id_4fingers_aimed*_intel.json).
     """
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
