@@ -415,6 +415,49 @@ def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
     assert simulated[0] < simulated[2] < simulated[4] <= simulated[0] // 11 * 15
 
 
+def _traced(spec: str, steps: int = 120):
+    env = PianoEnv(TWINKLE)
+    expert = make_actor(spec)
+    trace: list = []
+    reset = expert.reset
+    expert.reset = lambda env_, seed: (reset(env_, seed), setattr(expert.refiner, "trace", trace))
+    rollout(env, expert, seed=0, max_steps=steps)
+    return expert, trace
+
+
+def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
+    """One trace entry per control step, one trial per simulation; the tracked controls first,
+    and lead=L puts the first L of GATED_ORDER before the first aimed correction."""
+    from rp1m_bench.experts.refine import CANDIDATE_NAMES, GATED_ORDER
+
+    for lead in (0, 2):
+        expert, trace = _traced(f"expert:aimed=2,lead={lead},firm=9,patience=99,budget=99")
+        assert len(trace) == 120 and sum(len(s["trials"]) for s in trace) == expert.refiner.simulated
+        names = [[name for name, *_ in s["trials"]] for s in trace]
+        assert all(n[0] == "tracked" for n in names)
+        searched = [n for n in names if len(n) > 1]
+        assert searched
+        expected = [CANDIDATE_NAMES[i] for i in GATED_ORDER[:lead]]
+        assert all(n[1 : 1 + lead] == expected for n in searched)
+        assert any(n[1 + lead] == "aimed 1" for n in searched)
+
+
+def test_chain_best_aims_at_each_hands_best_outcome():
+    """chain=best builds each aimed correction on the hands' best corrections so far, so after a
+    fixed correction that won, the aimed trial differs from chain=last's (built on the tracked
+    controls)."""
+    traces = {chain: _traced(f"expert:aimed=1,lead=1,chain={chain},firm=9,patience=99,budget=99", 40)[1]
+              for chain in ("last", "best")}
+    differ = 0
+    for last, best in zip(traces["last"], traces["best"]):
+        if last["trials"][:2] != best["trials"][:2]:
+            break  # the rollouts parted (a different kept correction); compare only the common prefix
+        won = any(last["trials"][1][1 + h] > last["trials"][0][1 + h] for h in (0, 1))
+        if won and len(last["trials"]) > 2 and len(best["trials"]) > 2:
+            differ += last["trials"][2][1:] != best["trials"][2][1:]
+    assert differ > 0
+
+
 def test_an_offered_step_is_only_adopted_for_its_own_controls_and_state():
     """`offer_step` is a hint: another action, or a state changed after the offer, simulates."""
     env = PianoEnv(TWINKLE)
@@ -452,7 +495,8 @@ def test_expert_options_are_checked():
                        ("expert:reuse=maybe", "maybe"), ("expert:hold=1", "'1'"),
                        ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0"),
                        ("expert:miss_patience=0", "miss_patience must be at least 1"),
-                       ("expert:ik=newton", "unknown IK solver 'newton'")):
+                       ("expert:ik=newton", "unknown IK solver 'newton'"),
+                       ("expert:chain=sideways", "unknown chain 'sideways'"), ("expert:lead=-1", "lead must be at least 0")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").hold is False

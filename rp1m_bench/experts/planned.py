@@ -23,7 +23,7 @@ from rp1m_bench.experts import plan as plan_module
 from rp1m_bench.experts.cache import MODES
 from rp1m_bench.experts.kinematics import HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
-from rp1m_bench.experts.refine import SEARCHES, OneStepRefiner
+from rp1m_bench.experts.refine import CHAINS, SEARCHES, OneStepRefiner
 from rp1m_bench.experts.tracker import ServoTracker
 from rp1m_bench.music.goals import BLACK_KEYS
 
@@ -54,7 +54,7 @@ class PlannedExpert:
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-        ik: str = "trf", aimed: int | None = None,
+        ik: str = "trf", aimed: int | None = None, chain: str = "last", lead: int = 0,
     ) -> None:
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
@@ -65,6 +65,10 @@ class PlannedExpert:
         for name, value in (("patience", patience), ("miss_patience", miss_patience)):
             if value is not None and value < 1:
                 raise ValueError(f"{name} must be at least 1 (fruitless corrections before a search stops), got {value}")
+        if chain not in CHAINS:
+            raise ValueError(f"unknown chain {chain!r}; known: {', '.join(CHAINS)}")
+        if lead < 0:
+            raise ValueError(f"lead must be at least 0 (corrections tried before the aimed ones), got {lead}")
         if aimed is not None and aimed < 0:
             raise ValueError(f"aimed must be at least 0 (aimed corrections the gated search tries first), got {aimed}")
         self.hold = hold  # the gated search keeps a settled hand's best correction
@@ -78,6 +82,7 @@ class PlannedExpert:
         self.patience = patience  # corrections in a row that help no unsettled hand end the search (None: refine.PATIENCE)
         self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
         self.aimed = aimed  # chained corrections aimed at the last outcome's mistakes, tried first (None: refine.GATED_AIMED)
+        self.chain, self.lead = chain, lead  # what they build on ("last" / "best"), fixed corrections before them
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
@@ -118,7 +123,7 @@ class PlannedExpert:
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
         self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
-                                      self.miss_patience, self.aimed)
+                                      self.miss_patience, self.aimed, self.chain, self.lead)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

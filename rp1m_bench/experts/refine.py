@@ -20,11 +20,14 @@ WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 SEARCHES = ("gated", "every")
+CHAINS = ("last", "best")  # what the gated search's next aimed correction builds on (see `_search_gated`)
 # The gated search's order (indices into `_candidates`): how often each correction won the full
 # search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 + where it only firmed the
 # press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101, wrist +0.12 88 + 19,
 # wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
 GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
+CANDIDATE_NAMES = ("tracked", "wrist +0.04", "wrist -0.04", "wrist +0.12", "wrist -0.12", "lateral +3 mm",
+                   "lateral -3 mm", "lateral +7 mm", "lateral -7 mm", "deeper", "lift idle")  # `_candidates`' order
 GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
 # A press this firm and clean is not searched further (see `_settled`). 0.8, not the earlier 0.95:
@@ -60,9 +63,11 @@ class OneStepRefiner:
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
                  firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-                 aimed: int | None = None) -> None:
+                 aimed: int | None = None, chain: str = "last", lead: int = 0) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
+        if chain not in CHAINS:
+            raise ValueError(f"unknown chain {chain!r}; known: {', '.join(CHAINS)}")
         self.scene = scene
         layout = scene.hand_layout
         self._wrist, self._tx = layout.wrist_pitch, layout.forearm_tx
@@ -80,7 +85,12 @@ class OneStepRefiner:
         # the patience while a hand's best outcome still leaves a planned due key up (None: `patience`)
         self.miss_patience = self.patience if miss_patience is None else miss_patience
         self.aimed = GATED_AIMED if aimed is None else aimed  # the gated search's chained aimed corrections
+        self.chain = chain  # "last": each aimed correction builds on the last trial; "best": on each hand's best
+        self.lead = lead  # corrections of GATED_ORDER the gated search tries before the aimed ones
         self.simulated = 0  # one-step simulations so far (for cost accounting)
+        # a list to trace each search into (None: no trace): per step, each trial's correction (a name
+        # of CANDIDATE_NAMES or "aimed N") and both hands' scores, and whether each hand ended settled
+        self.trace: list | None = None
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
         """Returns 38-dim control corrections; each changes both hands the same way.
@@ -173,7 +183,10 @@ class OneStepRefiner:
         self._trials = 0
         simulated = []  # the correction each trial simulated
 
-        def trial(delta) -> tuple:
+        steps = []  # (name, score of hand 0, score of hand 1) of each trial, for `trace`
+        outcomes = []  # each trial's (key activations, key depths, fingertips)
+
+        def trial(delta, name: str) -> tuple:
             """Simulates u + delta; returns the outcome and whether it improved an unsettled hand.
             A hand already settled keeps its best correction (the hands do not interact within a
             step), so the trial that settles the other hand simulates exactly the chosen controls."""
@@ -187,14 +200,31 @@ class OneStepRefiner:
             outcome = self._simulate(data, np.clip(u + delta, self.low, self.high))
             index = self._trials - 1
             improved = False
+            scores = []
             for hand, region in enumerate(regions):
                 active, depth = outcome[0][region], outcome[1][region]
                 score, _ = _score(goal_keys[region], active, depth)
+                scores.append(score)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
                     best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm),
                                   index, bool(np.any(planned[region] & ~active))]
+            steps.append((name, *scores))
+            outcomes.append(outcome)
             return outcome, improved
+
+        def best_so_far() -> tuple:
+            """Returns each hand's best correction as one, and its outcome (the hands' parts of
+            their best trials' outcomes; the hands do not interact within a step)."""
+            delta = np.zeros(2 * N_HAND_ACTUATORS)
+            active, tips = np.zeros(len(goal_keys), dtype=bool), np.zeros((10, 3))
+            for hand, region in enumerate(regions):
+                sl = _hand_slice(hand)
+                delta[sl] = best[hand][1][sl]
+                found = outcomes[best[hand][3]]
+                active[region] = found[0][region]
+                tips[5 * hand : 5 * hand + 5] = found[2][5 * hand : 5 * hand + 5]
+            return delta, (active, None, tips)
 
         def targeted(delta, outcome):
             active, _, tips = outcome
@@ -203,7 +233,9 @@ class OneStepRefiner:
         if self.search == "every":
             self._search_every(self._candidates(pressing), trial, targeted)
         else:
-            self._search_gated(lambda: self._candidates(pressing), trial, targeted, best)
+            self._search_gated(lambda: self._candidates(pressing), trial, targeted, best, best_so_far)
+        if self.trace is not None:
+            self.trace.append({"trials": steps, "settled": [bool(b[2]) for b in best]})
         out = u.copy()
         for hand in (0, 1):
             sl = _hand_slice(hand)
@@ -221,7 +253,8 @@ class OneStepRefiner:
         i = 0
         while i < len(candidates):
             delta = candidates[i]
-            outcome, _ = trial(delta)
+            name = CANDIDATE_NAMES[i] if i < len(CANDIDATE_NAMES) else f"aimed {i - len(CANDIDATE_NAMES) + 1}"
+            outcome, _ = trial(delta, name)
             if i == 0 or (TARGETED_ROUNDS > 1 and i == len(candidates) - 1 and targeted_round < TARGETED_ROUNDS):
                 # after seeing an outcome, add a correction aimed at its mistakes
                 aimed = targeted(delta, outcome)
@@ -230,37 +263,49 @@ class OneStepRefiner:
                     candidates.append(aimed)
             i += 1
 
-    def _search_gated(self, make_candidates, trial, targeted, best) -> None:
+    def _search_gated(self, make_candidates, trial, targeted, best, best_so_far) -> None:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
-        corrections: first up to `aimed` aimed at the last outcome's mistakes, each built on
-        the one before, then the others in the order of how often each won the full search on
-        pool songs; it stops after `budget` corrections, or after `patience` in a row that improve
-        no unsettled hand (the mistake is one no correction fixes; `miss_patience` while a hand's
-        best outcome leaves a planned due key up). The corrections are built
-        only when the tracked controls' outcome leaves a hand unsettled."""
+        corrections: first the first `lead` of GATED_ORDER, then up to `aimed` aimed at the
+        mistakes of the last outcome and built on its correction (chain="last"), or of each
+        hand's best outcome so far and built on its best correction (chain="best"), then the
+        others in the order of how often each won the full search on pool songs; it stops after
+        `budget` corrections, or after `patience` in a row that improve no unsettled hand (the
+        mistake is one no correction fixes; `miss_patience` while a hand's best outcome leaves a
+        planned due key up). The corrections are built only when the tracked controls' outcome
+        leaves a hand unsettled."""
         delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
-        outcome, _ = trial(delta)
+        outcome, _ = trial(delta, CANDIDATE_NAMES[0])
         tried = misses = 0
+        candidates = None
 
         def done() -> bool:
             if tried >= self.budget or all(b[2] for b in best):
                 return True
             return misses >= (self.miss_patience if any(b[4] for b in best) else self.patience)
 
-        while tried < self.aimed and not done():
-            aimed = targeted(delta, outcome)
-            if np.array_equal(aimed, delta):  # nothing wrong to aim at (an unclean press)
+        order = list(GATED_ORDER)
+        for i in order[: self.lead]:
+            if done():
+                return
+            candidates = candidates or make_candidates()
+            _, improved = trial(candidates[i], CANDIDATE_NAMES[i])
+            tried, misses = tried + 1, 0 if improved else misses + 1
+        aimed_tried = 0
+        while aimed_tried < self.aimed and not done():
+            base, seen = best_so_far() if self.chain == "best" else (delta, outcome)
+            aimed = targeted(base, seen)
+            if np.array_equal(aimed, base):  # nothing wrong to aim at (an unclean press)
                 break
-            delta = aimed
-            outcome, improved = trial(aimed)
+            delta, aimed_tried = aimed, aimed_tried + 1
+            outcome, improved = trial(aimed, f"aimed {aimed_tried}")
             tried, misses = tried + 1, 0 if improved else misses + 1
         if done():
             return
-        candidates = make_candidates()
-        for i in GATED_ORDER:
+        candidates = candidates or make_candidates()
+        for i in order[self.lead :]:
             if done():
                 return
-            _, improved = trial(candidates[i])
+            _, improved = trial(candidates[i], CANDIDATE_NAMES[i])
             tried, misses = tried + 1, 0 if improved else misses + 1
 
 
