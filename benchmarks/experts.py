@@ -4,8 +4,11 @@ Usage: .venv/bin/python benchmarks/experts.py [--split id|train|ood] [--subset N
        [--actors [LABEL=]SPEC ...] [--workers 2] [--disable-fingers F,F] [--json out.json] [--plot out.png]
 The default sample is the 12 in-distribution songs. CPU-seconds are the actor's and the
 simulation's, per 550-step chunk (shorter songs are scaled up to 550 steps), one process per
-core. Every actor after the first is also compared with the first, song by song (mean paired
-F1 difference and its standard error). The planned expert's precompute cache starts empty in a
+core. Beside them, simulated control steps per control step (the env's own and the expert's
+one-step search's, `SongResult.simulated_steps`): most of the CPU (`benchmarks/expert_profile.py`)
+and, unlike CPU-seconds on a shared virtual machine whose speed drifts from minute to minute, the
+same on every machine. Every actor after the first is also compared with the first, song by song
+(mean paired F1 difference and its standard error; median per-song CPU and simulation ratios). The planned expert's precompute cache starts empty in a
 temporary folder, so a spec with `cache=off` (or the first pass of one with the cache on) is
 the cold cost, and a later pass of the same spec the cost with the song's plan and IK targets
 cached. The earlier expert is `expert:search=every,cache=off`:
@@ -49,6 +52,7 @@ def summarise(results) -> dict:
     scored = [r for r in results if r.error is None]
     f1 = np.array([r.metrics["f1"] for r in scored])
     cpu = np.array([r.cpu_seconds * 550 / r.steps for r in scored])
+    sims = np.array([r.simulated_steps / r.steps for r in scored])
     return {
         "songs": len(results),
         "errors": len(results) - len(scored),
@@ -59,6 +63,9 @@ def summarise(results) -> dict:
         "mean_onset_f1": float(np.mean([r.metrics["onset_f1"] for r in scored])),
         "cpu_s_per_chunk_median": float(np.median(cpu)),
         "cpu_s_per_chunk_max": float(cpu.max()),
+        # control steps simulated per control step (env + search): the cost no machine's speed changes
+        "simulations_per_step_mean": float(sims.mean()) if len(sims) else None,
+        "simulations_per_step_median": float(np.median(sims)) if len(sims) else None,
     }
 
 
@@ -68,12 +75,16 @@ def paired(results, reference) -> dict:
     diff = np.array([r.metrics["f1"] - ref[r.song] for r in results if r.error is None and r.song in ref])
     ref_cpu = {r.song: r.cpu_seconds for r in reference if r.error is None and r.cpu_seconds > 0}
     cost = np.array([r.cpu_seconds / ref_cpu[r.song] for r in results if r.error is None and r.song in ref_cpu])
+    ref_sims = {r.song: r.simulated_steps for r in reference if r.error is None and r.simulated_steps > 0}
+    sims = np.array([r.simulated_steps / ref_sims[r.song] for r in results
+                     if r.error is None and r.song in ref_sims and r.simulated_steps > 0])
     ge = lambda rs: np.mean([r.metrics["f1"] >= 0.75 for r in rs if r.error is None and r.song in ref])  # noqa: E731
     return {"songs": len(diff), "mean_f1_diff": float(diff.mean()),
             "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
             "share_ge_0.75_diff": float(ge(results) - ge(reference)),
             "songs_better": int(np.sum(diff > 0)), "songs_worse": int(np.sum(diff < 0)),
-            "cpu_ratio_median": float(np.median(cost)) if len(cost) else None}  # this actor's CPU / the reference's
+            "cpu_ratio_median": float(np.median(cost)) if len(cost) else None,  # this actor's CPU / the reference's
+            "simulations_ratio_median": float(np.median(sims)) if len(sims) else None}  # the same, simulated steps
 
 
 def plot_distribution(per_song: dict[str, list[dict]], path: str, title: str) -> None:
@@ -127,6 +138,8 @@ def write_json(path: Path, data: dict) -> None:
 def print_comparisons(comparisons: dict, reference: str) -> None:
     for label, c in comparisons.items():
         ratio = f", CPU x{c['cpu_ratio_median']:.2f} (median per song)" if c.get("cpu_ratio_median") else ""
+        if c.get("simulations_ratio_median"):
+            ratio += f", simulated steps x{c['simulations_ratio_median']:.2f}"
         print(f"{label} - {reference}: F1 {c['mean_f1_diff']:+.4f} ± {c['mean_f1_diff_se'] or 0:.4f} (s.e., paired), "
               f"better on {c['songs_better']}, worse on {c['songs_worse']} of {c['songs']}{ratio}")
 
@@ -248,11 +261,11 @@ def main() -> None:
     first = next(iter(actors))
     comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
     cols = ["mean_f1", "median_f1", "share_f1_ge_0.75", "share_f1_ge_0.5", "mean_onset_f1",
-            "cpu_s_per_chunk_median", "cpu_s_per_chunk_max"]
+            "cpu_s_per_chunk_median", "cpu_s_per_chunk_max", "simulations_per_step_median"]
     print(f"{len(songs)} songs of split {args.split!r}" + (f" (first {args.subset})" if args.subset else ""))
     print(f"{'actor':10s} " + " ".join(f"{c:>14s}" for c in cols))
     for label, row in rows.items():
-        print(f"{label:10s} " + " ".join(f"{row[c]:14.3f}" for c in cols))
+        print(f"{label:10s} " + " ".join(f"{row[c]:14.3f}" if row.get(c) is not None else f"{'-':>14s}" for c in cols))
     print_comparisons(comparisons, first)
     if args.plot:
         plot_distribution(per_song, args.plot, f"{len(songs)} chunks of split {args.split!r}")

@@ -22,6 +22,21 @@ def test_none_actor_scores_the_share_of_silent_steps():
     assert result.metrics["precision"] == 1.0 and result.metrics["onset_f1"] == 0.0
 
 
+def test_simulated_steps_count_the_envs_steps_and_the_experts_search():
+    """An actor without a search simulates each control step once; the expert's one-step search
+    adds its simulations and saves the env's steps it offered, and the count reads back."""
+    from rp1m_bench.evaluation.evaluator import SongResult
+
+    none = evaluate_song("none", TWINKLE)
+    assert none.simulated_steps == none.steps == 197
+    expert = make_actor("expert:cache=off")
+    result = evaluate_song(expert, TWINKLE)
+    adopted = result.steps - (result.simulated_steps - expert.refiner.simulated)
+    assert 0 < adopted <= result.steps  # most steps adopt the search's simulation of the kept controls
+    assert result.simulated_steps > result.steps
+    assert SongResult.from_json(result.to_json()).simulated_steps == result.simulated_steps
+
+
 def test_same_seed_same_scores_and_processes_agree():
     one = evaluate("random", [TWINKLE, SCALE], seed=3, workers=1, progress=False)
     two = evaluate("random", [TWINKLE, SCALE], seed=3, workers=2, progress=False)

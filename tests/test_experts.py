@@ -400,6 +400,19 @@ def test_patience_ends_a_search_that_stops_helping():
     assert simulated["patience=1"] < simulated["patience=1,miss_patience=99"] < simulated["patience=99"]
 
 
+def test_giveup_searches_a_key_the_last_step_failed_on_with_patience():
+    """giveup=on: a planned due key the last step's search left up no longer keeps the search
+    going for miss_patience corrections, so it simulates fewer than miss_patience=99 alone and no
+    fewer than patience alone."""
+    env = PianoEnv(TWINKLE)
+    simulated = {}
+    for spec in ("miss_patience=99", "miss_patience=99,giveup=on", "giveup=on"):
+        expert = make_actor(f"expert:{spec}")
+        rollout(env, expert, seed=0, max_steps=120)
+        simulated[spec] = expert.refiner.simulated
+    assert simulated["giveup=on"] <= simulated["miss_patience=99,giveup=on"] < simulated["miss_patience=99"]
+
+
 def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
     """aimed=A: with nothing stopping the search early, each step simulates the tracked controls,
     up to A corrections aimed at the last outcome's mistakes, and the ten fixed corrections; more

@@ -40,6 +40,9 @@ class SongResult:
     clipped_actions: int = 0
     cpu_seconds: float = 0.0  # actor + simulation, in the worker process
     error: str | None = None
+    # control steps simulated: the env's own (those not adopted from the actor's search) and the
+    # actor's one-step simulations (an actor's `simulated_steps`); a cost no machine's speed changes
+    simulated_steps: int = 0
 
     @property
     def flagged(self) -> bool:
@@ -53,6 +56,7 @@ class SongResult:
             nonfinite_actions=self.nonfinite_actions,
             clipped_actions=self.clipped_actions,
             cpu_seconds=round(self.cpu_seconds, 3),
+            simulated_steps=self.simulated_steps,
         )
         if self.error:
             out["error"] = self.error
@@ -62,7 +66,8 @@ class SongResult:
     def from_json(cls, data: dict) -> "SongResult":
         """The result `to_json` wrote (its CPU seconds rounded to the millisecond)."""
         return cls(data["song"], data["seed"], {k: data[k] for k in METRIC_KEYS if k in data}, data["steps"],
-                   data["nonfinite_actions"], data["clipped_actions"], data["cpu_seconds"], data.get("error"))
+                   data["nonfinite_actions"], data["clipped_actions"], data["cpu_seconds"], data.get("error"),
+                   data.get("simulated_steps", 0))
 
 
 def evaluate_song(
@@ -81,9 +86,10 @@ def evaluate_song(
         start = time.process_time()
         episode = rollout(env, actor, seed_of_episode)
         cpu = time.process_time() - start
+        simulated = len(episode.actions) - env.adopted_steps + getattr(actor, "simulated_steps", 0)
         return SongResult(
             song_id, seed_of_episode, rollout_metrics(episode), env.song.n_steps,
-            episode.nonfinite_actions, episode.clipped_actions, cpu,
+            episode.nonfinite_actions, episode.clipped_actions, cpu, simulated_steps=simulated,
         )
     except Rp1mError as exc:
         return SongResult(song_id, seed_of_episode, error=str(exc))

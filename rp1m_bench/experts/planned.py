@@ -54,7 +54,7 @@ class PlannedExpert:
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-        ik: str = "trf", aimed: int | None = None, chain: str = "last", lead: int = 0,
+        ik: str = "trf", aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False,
     ) -> None:
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
@@ -83,6 +83,7 @@ class PlannedExpert:
         self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
         self.aimed = aimed  # chained corrections aimed at the last outcome's mistakes, tried first (None: refine.GATED_AIMED)
         self.chain, self.lead = chain, lead  # what they build on ("last" / "best"), fixed corrections before them
+        self.giveup = giveup  # keys the last step's search left up get `patience`, not `miss_patience`
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
@@ -123,7 +124,7 @@ class PlannedExpert:
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
         self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
-                                      self.miss_patience, self.aimed, self.chain, self.lead)
+                                      self.miss_patience, self.aimed, self.chain, self.lead, self.giveup)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -150,6 +151,11 @@ class PlannedExpert:
             env.offer_step(self.refiner.outcome)
         self.tracker.applied(u)
         return np.append(u, float(env.song.sustain[min(t, end)]))
+
+    @property
+    def simulated_steps(self) -> int:
+        """Control steps the search simulated since `reset` (the evaluator adds the env's own)."""
+        return self.refiner.simulated if self.refine else 0
 
     def executed(self, action: np.ndarray) -> None:
         """Records that `action` (39,), not the one `act` just returned, was executed this step

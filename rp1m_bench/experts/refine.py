@@ -63,7 +63,7 @@ class OneStepRefiner:
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
                  firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-                 aimed: int | None = None, chain: str = "last", lead: int = 0) -> None:
+                 aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         if chain not in CHAINS:
@@ -87,6 +87,10 @@ class OneStepRefiner:
         self.aimed = GATED_AIMED if aimed is None else aimed  # the gated search's chained aimed corrections
         self.chain = chain  # "last": each aimed correction builds on the last trial; "best": on each hand's best
         self.lead = lead  # corrections of GATED_ORDER the gated search tries before the aimed ones
+        # giveup: a planned due key the last step's search left up is searched with `patience`, not
+        # `miss_patience` (the search already failed on it); `_given_up` holds those keys
+        self.giveup = giveup
+        self._given_up = np.zeros(88, dtype=bool)
         self.simulated = 0  # one-step simulations so far (for cost accounting)
         # a list to trace each search into (None: no trace): per step, each trial's correction (a name
         # of CANDIDATE_NAMES or "aimed N") and both hands' scores, and whether each hand ended settled
@@ -178,6 +182,7 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
+        fresh = planned & ~self._given_up if self.giveup else planned  # due keys `miss_patience` is for
         # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
         best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
@@ -208,7 +213,7 @@ class OneStepRefiner:
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
                     best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm),
-                                  index, bool(np.any(planned[region] & ~active))]
+                                  index, bool(np.any(fresh[region] & ~active))]
             steps.append((name, *scores))
             outcomes.append(outcome)
             return outcome, improved
@@ -234,6 +239,11 @@ class OneStepRefiner:
             self._search_every(self._candidates(pressing), trial, targeted)
         else:
             self._search_gated(lambda: self._candidates(pressing), trial, targeted, best, best_so_far)
+        if self.giveup:
+            self._given_up = np.zeros(len(goal_keys), dtype=bool)
+            for hand, region in enumerate(regions):
+                if not best[hand][2]:
+                    self._given_up |= region & planned & ~outcomes[best[hand][3]][0]
         if self.trace is not None:
             self.trace.append({"trials": steps, "settled": [bool(b[2]) for b in best]})
         out = u.copy()
