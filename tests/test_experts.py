@@ -416,11 +416,11 @@ def test_giveup_searches_a_key_the_last_step_failed_on_with_patience():
 def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
     """aimed=A: with nothing stopping the search early, each step simulates the tracked controls,
     up to A corrections aimed at the last outcome's mistakes, and the ten fixed corrections; more
-    aimed corrections, more simulations, and aimed=0 exactly eleven a step."""
+    aimed corrections, more simulations, and aimed=0 exactly eleven a step (memo=off: repeats simulated)."""
     env = PianoEnv(TWINKLE)
     simulated = {}
     for aimed in (0, 2, 4):
-        expert = make_actor(f"expert:aimed={aimed},firm=9,patience=99,budget=99")
+        expert = make_actor(f"expert:aimed={aimed},firm=9,patience=99,budget=99,memo=off")
         rollout(env, expert, seed=0, max_steps=120)
         assert expert.refiner.aimed == aimed
         simulated[aimed] = expert.refiner.simulated
@@ -445,7 +445,8 @@ def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
 
     for lead in (0, 2):
         expert, trace = _traced(f"expert:aimed=2,lead={lead},firm=9,patience=99,budget=99")
-        assert len(trace) == 120 and sum(len(s["trials"]) for s in trace) == expert.refiner.simulated
+        simulations = sum(not name.endswith("(repeat)") for s in trace for name, *_ in s["trials"])
+        assert len(trace) == 120 and simulations == expert.refiner.simulated
         names = [[name for name, *_ in s["trials"]] for s in trace]
         assert all(n[0] == "tracked" for n in names)
         searched = [n for n in names if len(n) > 1]
@@ -453,6 +454,21 @@ def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
         expected = [CANDIDATE_NAMES[i] for i in GATED_ORDER[:lead]]
         assert all(n[1 : 1 + lead] == expected for n in searched)
         assert any(n[1 + lead] == "aimed 1" for n in searched)
+
+
+def test_memo_reuses_a_repeated_trial_and_changes_no_choice():
+    """memo=on (the default): a trial of controls already simulated at this step reuses that
+    outcome; the rollout is the same to the bit as memo=off's, in fewer simulations where the
+    search repeats itself (chain=best repeats an aimed correction after one that improved nothing)."""
+    spec = "expert:aimed=4,hold=off,miss_patience=99,chain=best,lead=1"
+    env = PianoEnv(TWINKLE)
+    runs = {}
+    for memo in ("on", "off"):
+        expert = make_actor(f"{spec},memo={memo}")
+        episode = rollout(env, expert, seed=0, max_steps=120)
+        runs[memo] = (episode.actions, expert.refiner.simulated)
+    assert np.array_equal(runs["on"][0], runs["off"][0])
+    assert runs["on"][1] < runs["off"][1]
 
 
 def test_chain_best_aims_at_each_hands_best_outcome():

@@ -55,6 +55,7 @@ class PlannedExpert:
         search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
         firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
         ik: str = "trf", aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False,
+        memo: bool = True,
     ) -> None:
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
@@ -84,6 +85,7 @@ class PlannedExpert:
         self.aimed = aimed  # chained corrections aimed at the last outcome's mistakes, tried first (None: refine.GATED_AIMED)
         self.chain, self.lead = chain, lead  # what they build on ("last" / "best"), fixed corrections before them
         self.giveup = giveup  # keys the last step's search left up get `patience`, not `miss_patience`
+        self.memo = memo  # the search reuses the outcome of controls it already simulated this step
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
@@ -124,7 +126,8 @@ class PlannedExpert:
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
         self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
-                                      self.miss_patience, self.aimed, self.chain, self.lead, self.giveup)
+                                      self.miss_patience, self.aimed, self.chain, self.lead, self.giveup,
+                                      self.memo)
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -63,7 +63,8 @@ class OneStepRefiner:
 
     def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
                  firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-                 aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False) -> None:
+                 aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False,
+                 memo: bool = True) -> None:
         if search not in SEARCHES:
             raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
         if chain not in CHAINS:
@@ -90,6 +91,10 @@ class OneStepRefiner:
         # giveup: a planned due key the last step's search left up is searched with `patience`, not
         # `miss_patience` (the search already failed on it); `_given_up` holds those keys
         self.giveup = giveup
+        # memo: a trial of controls already simulated this step reuses that outcome (the simulation
+        # is deterministic and the state the same, so every choice is as without it, in fewer
+        # simulations); chain=best repeats an aimed correction whenever the last one improved nothing
+        self.memo = memo
         self._given_up = np.zeros(88, dtype=bool)
         self.simulated = 0  # one-step simulations so far (for cost accounting)
         # a list to trace each search into (None: no trace): per step, each trial's correction (a name
@@ -189,7 +194,8 @@ class OneStepRefiner:
         simulated = []  # the correction each trial simulated
 
         steps = []  # (name, score of hand 0, score of hand 1) of each trial, for `trace`
-        outcomes = []  # each trial's (key activations, key depths, fingertips)
+        outcomes = []  # each simulation's (key activations, key depths, fingertips)
+        seen = {}  # the controls of each simulation this step -> its index
 
         def trial(delta, name: str) -> tuple:
             """Simulates u + delta; returns the outcome and whether it improved an unsettled hand.
@@ -201,9 +207,16 @@ class OneStepRefiner:
                     if best[hand][2]:
                         sl = _hand_slice(hand)
                         delta[sl] = best[hand][1][sl]
-            simulated.append(delta)
-            outcome = self._simulate(data, np.clip(u + delta, self.low, self.high))
-            index = self._trials - 1
+            controls = np.clip(u + delta, self.low, self.high)
+            again = seen.get(controls.tobytes()) if self.memo else None
+            if again is None:
+                simulated.append(delta)
+                outcome = self._simulate(data, controls)
+                index = self._trials - 1
+                seen[controls.tobytes()] = index
+                outcomes.append(outcome)
+            else:  # these controls were simulated this step: the same outcome, no new best (`memo`)
+                index, outcome = again, outcomes[again]
             improved = False
             scores = []
             for hand, region in enumerate(regions):
@@ -214,8 +227,7 @@ class OneStepRefiner:
                     improved |= not best[hand][2]
                     best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm),
                                   index, bool(np.any(fresh[region] & ~active))]
-            steps.append((name, *scores))
-            outcomes.append(outcome)
+            steps.append((name if again is None else name + " (repeat)", *scores))
             return outcome, improved
 
         def best_so_far() -> tuple:
