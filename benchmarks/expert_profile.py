@@ -69,11 +69,12 @@ class Clock:
 def search_stats(trace: list[dict]) -> dict:
     """Returns per-step trial counts and, per correction, trials and wins (see the module docstring)."""
     tried, wins, after_last = Counter(), Counter(), 0
-    counts = []
+    counts, simulations = [], 0
     searched = 0
     for step in trace:
         trials = step["trials"]
         counts.append(len(trials))
+        simulations += sum(not name.endswith("(repeat)") for name, *_ in trials)  # a repeat reuses an outcome
         best = [trials[0][1], trials[0][2]]
         last_win = 0
         for i, (name, *scores) in enumerate(trials):
@@ -92,7 +93,8 @@ def search_stats(trace: list[dict]) -> dict:
     counts = np.array(counts)
     return {
         "steps": len(counts),
-        "candidates_per_step_mean": float(counts.mean()),
+        "candidates_per_step_mean": float(counts.mean()),  # trials, a repeat of controls included
+        "search_simulations_per_step_mean": simulations / len(counts),
         "steps_searched_share": searched / len(counts),  # steps with any correction after the tracked controls
         "candidates_histogram": {int(k): int(v) for k, v in sorted(Counter(counts.tolist()).items())},
         "trials_after_last_win_share": after_last / max(1, int(counts.sum() - len(counts))),  # of the corrections
@@ -200,7 +202,8 @@ def main() -> None:
         results[label] = profile_actor(spec, songs, clock)
         r = results[label]
         print(f"{label} ({spec}): {r['cpu_s_per_chunk_mean']:.2f} CPU-s per chunk, "
-              f"{r['search']['candidates_per_step_mean']:.2f} simulations per step; "
+              f"{r['search']['candidates_per_step_mean']:.2f} trials and "
+              f"{r['search']['search_simulations_per_step_mean']:.2f} simulations per step; "
               + ", ".join(f"{p} {v:.2f} ms" for p, v in r["ms_per_step"].items()), flush=True)
     data = {"results": results, "settings": vars(args) | {"json": str(args.json), "plot": str(args.plot),
                                                           "songs": songs}, **provenance()}
