@@ -52,7 +52,7 @@ def summarise(results) -> dict:
     scored = [r for r in results if r.error is None]
     f1 = np.array([r.metrics["f1"] for r in scored])
     cpu = np.array([r.cpu_seconds * 550 / r.steps for r in scored])
-    sims = np.array([r.simulated_steps / r.steps for r in scored])
+    sims = np.array([r.simulated_steps / r.steps for r in scored if r.simulated_steps])  # none in older results
     return {
         "songs": len(results),
         "errors": len(results) - len(scored),

@@ -478,12 +478,12 @@ def test_chain_best_aims_at_each_hands_best_outcome():
     traces = {chain: _traced(f"expert:aimed=1,lead=1,chain={chain},firm=9,patience=99,budget=99", 40)[1]
               for chain in ("last", "best")}
     differ = 0
-    for last, best in zip(traces["last"], traces["best"]):
-        if last["trials"][:2] != best["trials"][:2]:
-            break  # the rollouts parted (a different kept correction); compare only the common prefix
+    for last, best in zip(traces["last"], traces["best"]):  # the same state until a step's trials differ
         won = any(last["trials"][1][1 + h] > last["trials"][0][1 + h] for h in (0, 1))
         if won and len(last["trials"]) > 2 and len(best["trials"]) > 2:
             differ += last["trials"][2][1:] != best["trials"][2][1:]
+        if last["trials"] != best["trials"]:
+            break  # the rollouts may part here: later steps start from other states
     assert differ > 0
 
 

@@ -288,8 +288,9 @@ class OneStepRefiner:
     def _search_gated(self, make_candidates, trial, targeted, best, best_so_far) -> None:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
         corrections: first the first `lead` of GATED_ORDER, then up to `aimed` aimed at the
-        mistakes of the last outcome and built on its correction (chain="last"), or of each
-        hand's best outcome so far and built on its best correction (chain="best"), then the
+        mistakes of the last aimed trial's outcome and built on its correction (the tracked
+        controls' for the first; chain="last"), or of each hand's best outcome so far and built
+        on its best correction (chain="best"), then the
         others in the order of how often each won the full search on pool songs; it stops after
         `budget` corrections, or after `patience` in a row that improve no unsettled hand (the
         mistake is one no correction fixes; `miss_patience` while a hand's best outcome leaves a
