@@ -14,8 +14,8 @@ def _on_off(value: str) -> bool:
 
 
 OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "firm": float, "patience": int,
-           "miss_patience": int, "aimed": int, "chain": str, "lead": int, "giveup": _on_off, "memo": _on_off, "ik": str, "cache": str,
-           "reuse": _on_off, "hold": _on_off}
+           "miss_patience": int, "aimed": int, "chain": str, "lead": int, "giveup": _on_off, "memo": _on_off,
+           "ik": str, "cache": str, "reuse": _on_off, "hold": _on_off}
 
 
 def make_expert_actor(arg: str) -> PlannedExpert:

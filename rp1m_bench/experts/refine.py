@@ -208,12 +208,13 @@ class OneStepRefiner:
                         sl = _hand_slice(hand)
                         delta[sl] = best[hand][1][sl]
             controls = np.clip(u + delta, self.low, self.high)
-            again = seen.get(controls.tobytes()) if self.memo else None
+            key = controls.tobytes()
+            again = seen.get(key) if self.memo else None
             if again is None:
                 simulated.append(delta)
                 outcome = self._simulate(data, controls)
                 index = self._trials - 1
-                seen[controls.tobytes()] = index
+                seen[key] = index
                 outcomes.append(outcome)
             else:  # these controls were simulated this step: the same outcome, no new best (`memo`)
                 index, outcome = again, outcomes[again]
@@ -306,13 +307,19 @@ class OneStepRefiner:
                 return True
             return misses >= (self.miss_patience if any(b[4] for b in best) else self.patience)
 
-        order = list(GATED_ORDER)
-        for i in order[: self.lead]:
-            if done():
-                return
-            candidates = candidates or make_candidates()
-            _, improved = trial(candidates[i], CANDIDATE_NAMES[i])
-            tried, misses = tried + 1, 0 if improved else misses + 1
+        def fixed(order) -> bool:
+            """Tries the fixed corrections of `order`; returns True when the search is done."""
+            nonlocal candidates, tried, misses
+            for i in order:
+                if done():
+                    return True
+                candidates = candidates or make_candidates()
+                _, improved = trial(candidates[i], CANDIDATE_NAMES[i])
+                tried, misses = tried + 1, 0 if improved else misses + 1
+            return done()
+
+        if fixed(GATED_ORDER[: self.lead]):
+            return
         aimed_tried = 0
         while aimed_tried < self.aimed and not done():
             base, seen = best_so_far() if self.chain == "best" else (delta, outcome)
@@ -322,14 +329,8 @@ class OneStepRefiner:
             delta, aimed_tried = aimed, aimed_tried + 1
             outcome, improved = trial(aimed, f"aimed {aimed_tried}")
             tried, misses = tried + 1, 0 if improved else misses + 1
-        if done():
-            return
-        candidates = candidates or make_candidates()
-        for i in order[self.lead :]:
-            if done():
-                return
-            _, improved = trial(candidates[i], CANDIDATE_NAMES[i])
-            tried, misses = tried + 1, 0 if improved else misses + 1
+        if not done():
+            fixed(GATED_ORDER[self.lead :])
 
 
 def _hand_slice(hand: int) -> slice:
