@@ -114,17 +114,10 @@ def profile_actor(spec: str, songs: list[str], clock: Clock) -> dict:
         seed = episode_seed(0, song_id)
         rollout(env, expert, seed)  # fills the precompute cache
         clock.total.clear()
-        trace: list = []
+        expert.trace = trace = []
         start = time.process_time()
-        original_reset = expert.reset
-
-        def reset(env_, seed_, trace=trace):
-            original_reset(env_, seed_)
-            expert.refiner.trace = trace
-
-        expert.reset = reset
         episode = rollout(env, expert, seed)
-        del expert.reset
+        expert.trace = None
         spent = time.process_time() - start
         parts = dict(clock.total)
         parts["other"] = spent - sum(parts.values())

@@ -395,22 +395,9 @@ def test_patience_ends_a_search_that_stops_helping():
     for spec in ("patience=1", "patience=1,miss_patience=99", "patience=99"):
         expert = make_actor(f"expert:{spec}")
         rollout(env, expert, seed=0, max_steps=120)
-        assert expert.refiner.patience == int(spec.split(",")[0].split("=")[1])
+        assert expert.refiner.settings.patience == int(spec.split(",")[0].split("=")[1])
         simulated[spec] = expert.refiner.simulated
     assert simulated["patience=1"] < simulated["patience=1,miss_patience=99"] < simulated["patience=99"]
-
-
-def test_giveup_searches_a_key_the_last_step_failed_on_with_patience():
-    """giveup=on: a planned due key the last step's search left up no longer keeps the search
-    going for miss_patience corrections, so it simulates fewer than miss_patience=99 alone and no
-    fewer than patience alone."""
-    env = PianoEnv(TWINKLE)
-    simulated = {}
-    for spec in ("miss_patience=99", "miss_patience=99,giveup=on", "giveup=on"):
-        expert = make_actor(f"expert:{spec}")
-        rollout(env, expert, seed=0, max_steps=120)
-        simulated[spec] = expert.refiner.simulated
-    assert simulated["giveup=on"] <= simulated["miss_patience=99,giveup=on"] < simulated["miss_patience=99"]
 
 
 def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
@@ -422,7 +409,7 @@ def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
     for aimed in (0, 2, 4):
         expert = make_actor(f"expert:aimed={aimed},firm=9,patience=99,budget=99,memo=off")
         rollout(env, expert, seed=0, max_steps=120)
-        assert expert.refiner.aimed == aimed
+        assert expert.refiner.settings.aimed == aimed
         simulated[aimed] = expert.refiner.simulated
     assert simulated[0] % 11 == 0
     assert simulated[0] < simulated[2] < simulated[4] <= simulated[0] // 11 * 15
@@ -431,17 +418,15 @@ def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():
 def _traced(spec: str, steps: int = 120):
     env = PianoEnv(TWINKLE)
     expert = make_actor(spec)
-    trace: list = []
-    reset = expert.reset
-    expert.reset = lambda env_, seed: (reset(env_, seed), setattr(expert.refiner, "trace", trace))
+    expert.trace = trace = []
     rollout(env, expert, seed=0, max_steps=steps)
     return expert, trace
 
 
 def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
     """One trace entry per control step, one trial per simulation; the tracked controls first,
-    and lead=L puts the first L of GATED_ORDER before the first aimed correction."""
-    from rp1m_bench.experts.refine import CANDIDATE_NAMES, GATED_ORDER
+    and lead=L puts the first L of the order before the first aimed correction."""
+    from rp1m_bench.experts.refine import CANDIDATE_NAMES, ORDERS
 
     for lead in (0, 2):
         expert, trace = _traced(f"expert:aimed=2,lead={lead},firm=9,patience=99,budget=99")
@@ -451,9 +436,21 @@ def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
         assert all(n[0] == "tracked" for n in names)
         searched = [n for n in names if len(n) > 1]
         assert searched
-        expected = [CANDIDATE_NAMES[i] for i in GATED_ORDER[:lead]]
+        expected = [CANDIDATE_NAMES[i] for i in ORDERS["wins"][:lead]]
         assert all(n[1 : 1 + lead] == expected for n in searched)
         assert any(n[1 + lead] == "aimed 1" for n in searched)
+
+
+def test_order_sets_the_order_of_the_fixed_corrections():
+    """order=wins|f1: with no aimed corrections and nothing stopping the search, every searched
+    step tries the tracked controls, then the ten fixed corrections in that order."""
+    from rp1m_bench.experts.refine import CANDIDATE_NAMES, ORDERS
+
+    for order in ORDERS:
+        expert, trace = _traced(f"expert:order={order},aimed=0,firm=9,patience=99,budget=99,memo=off", 30)
+        searched = [[name for name, *_ in s["trials"]] for s in trace if len(s["trials"]) > 1]
+        assert searched and all(n == ["tracked"] + [CANDIDATE_NAMES[i] for i in ORDERS[order]] for n in searched)
+    assert ORDERS["f1"] != ORDERS["wins"] and sorted(ORDERS["f1"]) == sorted(ORDERS["wins"])
 
 
 def test_memo_reuses_a_repeated_trial_and_changes_no_choice():
@@ -525,10 +522,11 @@ def test_expert_options_are_checked():
                        ("expert:patience=0.5", "'0.5'"), ("expert:patience=0", "at least 1 .*, got 0"),
                        ("expert:miss_patience=0", "miss_patience must be at least 1"),
                        ("expert:ik=newton", "unknown IK solver 'newton'"),
-                       ("expert:chain=sideways", "unknown chain 'sideways'"), ("expert:lead=-1", "lead must be at least 0")):
+                       ("expert:chain=sideways", "unknown chain 'sideways'"), ("expert:lead=-1", "lead must be at least 0"),
+                       ("expert:order=alphabetical", "unknown order 'alphabetical'"), ("expert:aimed=-1", "aimed must be")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
-    assert make_actor("expert:hold=off,reuse=off").hold is False
+    assert make_actor("expert:hold=off,reuse=off").search.hold is False
 
 
 def test_fingertip_jacobian_matches_finite_differences():

@@ -23,7 +23,7 @@ from rp1m_bench.experts import plan as plan_module
 from rp1m_bench.experts.cache import MODES
 from rp1m_bench.experts.kinematics import HandKinematics
 from rp1m_bench.experts.plan import Geometry, make_plan
-from rp1m_bench.experts.refine import CHAINS, SEARCHES, OneStepRefiner
+from rp1m_bench.experts.refine import OneStepRefiner, SearchSettings
 from rp1m_bench.experts.tracker import ServoTracker
 from rp1m_bench.music.goals import BLACK_KEYS
 
@@ -52,44 +52,24 @@ class PlannedExpert:
 
     def __init__(
         self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        search: str = "gated", budget: int = 8, cache: str = "disk", reuse: bool = True, hold: bool = True,
-        firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-        ik: str = "trf", aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False,
-        memo: bool = True,
+        cache: str = "disk", reuse: bool = True, ik: str = "trf", **search,
     ) -> None:
+        """`search` are `refine.SearchSettings`' fields (search="every", budget=6, ...)."""
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
-        if search not in SEARCHES:
-            raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-        for name, value in (("patience", patience), ("miss_patience", miss_patience)):
-            if value is not None and value < 1:
-                raise ValueError(f"{name} must be at least 1 (fruitless corrections before a search stops), got {value}")
-        if chain not in CHAINS:
-            raise ValueError(f"unknown chain {chain!r}; known: {', '.join(CHAINS)}")
-        if lead < 0:
-            raise ValueError(f"lead must be at least 0 (corrections tried before the aimed ones), got {lead}")
-        if aimed is not None and aimed < 0:
-            raise ValueError(f"aimed must be at least 0 (aimed corrections the gated search tries first), got {aimed}")
-        self.hold = hold  # the gated search keeps a settled hand's best correction
+        self.search = SearchSettings(**search)  # how the one-step search searches
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
         # and restrike postures solved in earlier rollouts of the song
         self.reuse = reuse
         self.refine = refine
-        self.search, self.budget = search, budget
-        self.firm = firm  # the gated search settles a hand whose press is this firm (None: refine.FINE_SHAPING)
-        self.patience = patience  # corrections in a row that help no unsettled hand end the search (None: refine.PATIENCE)
-        self.miss_patience = miss_patience  # the same while a planned due key is still up (None: patience)
-        self.aimed = aimed  # chained corrections aimed at the last outcome's mistakes, tried first (None: refine.GATED_AIMED)
-        self.chain, self.lead = chain, lead  # what they build on ("last" / "best"), fixed corrections before them
-        self.giveup = giveup  # keys the last step's search left up get `patience`, not `miss_patience`
-        self.memo = memo  # the search reuses the outcome of controls it already simulated this step
         self.horizon = horizon
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
+        self.trace: list | None = None  # a list each step's search is traced into (`OneStepRefiner.trace`)
         self._trackers: dict[int, ServoTracker] = {}
 
     def reset(self, env, seed: int) -> None:
@@ -125,9 +105,8 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, self.search, self.budget, self.hold, self.firm, self.patience,
-                                      self.miss_patience, self.aimed, self.chain, self.lead, self.giveup,
-                                      self.memo)
+        self.refiner = OneStepRefiner(scene, self.search)
+        self.refiner.trace = self.trace
         self._last_step = -1
 
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -11,6 +11,8 @@ while the other searched), that simulated step is the env's next step (`outcome`
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
@@ -21,11 +23,12 @@ TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistake
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 SEARCHES = ("gated", "every")
 CHAINS = ("last", "best")  # what the gated search's next aimed correction builds on (see `_search_gated`)
-# The gated search's order (indices into `_candidates`): how often each correction won the full
-# search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 + where it only firmed the
-# press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101, wrist +0.12 88 + 19,
-# wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97, +-3 mm 2 + 15.
-GATED_ORDER = (4, 2, 9, 3, 1, 10, 7, 8, 5, 6)
+# The gated search's orders of its fixed corrections (indices into `_candidates`), from how often
+# each correction won the full search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 +
+# where it only firmed the press: wrist -0.12 97 + 648, wrist -0.04 25 + 260, deeper 78 + 101,
+# wrist +0.12 88 + 19, wrist +0.04 47 + 53, lifted idle fingers 10 + 84, lateral +-7 mm 7 + 97,
+# +-3 mm 2 + 15. "wins" orders by all wins, "f1" by the wins that raised F1.
+ORDERS = {"wins": (4, 2, 9, 3, 1, 10, 7, 8, 5, 6), "f1": (4, 3, 9, 1, 2, 10, 7, 8, 5, 6)}
 CANDIDATE_NAMES = ("tracked", "wrist +0.04", "wrist -0.04", "wrist +0.12", "wrist -0.12", "lateral +3 mm",
                    "lateral -3 mm", "lateral +7 mm", "lateral -7 mm", "deeper", "lift idle")  # `_candidates`' order
 GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
@@ -36,6 +39,40 @@ PATIENCE = 3  # corrections in a row that improve no unsettled hand end the sear
 FINE_SHAPING = 0.8
 
 
+@dataclass(frozen=True)
+class SearchSettings:
+    """How `OneStepRefiner` searches; the fields are the planned expert's options of the same names
+    (`expert:search=every,budget=6,...`), their defaults the expert's."""
+
+    search: str = "gated"  # or "every": every correction at every step (the expert's earlier search)
+    budget: int = 8  # corrections the gated search tries at most per step
+    hold: bool = True  # the gated search keeps a settled hand's best correction in its later trials
+    firm: float = FINE_SHAPING  # a press this firm and clean settles its hand (see `_settled`)
+    patience: int = PATIENCE  # corrections in a row that improve no unsettled hand end the search
+    miss_patience: int | None = None  # the same while a planned due key is still up (None: patience)
+    aimed: int = GATED_AIMED  # chained corrections aimed at an outcome's mistakes, tried first
+    chain: str = "last"  # what each aimed correction builds on: the last aimed trial, or each hand's "best"
+    lead: int = 0  # corrections of the order the gated search tries before the aimed ones
+    order: str = "wins"  # the order of the gated search's fixed corrections (ORDERS)
+    memo: bool = True  # a trial of controls already simulated this step reuses that outcome
+
+    def __post_init__(self) -> None:
+        for name, value, known in (("search", self.search, SEARCHES), ("chain", self.chain, CHAINS),
+                                   ("order", self.order, tuple(ORDERS))):
+            if value not in known:
+                raise ValueError(f"unknown {name} {value!r}; known: {', '.join(known)}")
+        for name, value in (("patience", self.patience), ("miss_patience", self.miss_patience)):
+            if value is not None and value < 1:
+                raise ValueError(f"{name} must be at least 1 (fruitless corrections before a search stops), "
+                                 f"got {value}")
+        if self.lead < 0:
+            raise ValueError(f"lead must be at least 0 (corrections tried before the aimed ones), "
+                             f"got {self.lead}")
+        if self.aimed < 0:
+            raise ValueError(f"aimed must be at least 0 (aimed corrections the gated search tries first), "
+                             f"got {self.aimed}")
+
+
 class OneStepRefiner:
     """Picks, per hand, the best of a few control corrections by simulating one step.
 
@@ -44,7 +81,7 @@ class OneStepRefiner:
     half-pressed neighbour), trying the corrections that most often won first; it stops when
     both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
     that helped neither (`miss_patience` in a row while a planned due key is still up); with
-    hold_settled, a settled hand keeps its best correction in the later trials. `aimed` (default
+    `hold`, a settled hand keeps its best correction in the later trials. `aimed` (default
     GATED_AIMED) is how many corrections aimed at the last outcome's mistakes, each built on the one
     before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
     search="every" tries every correction at every step (the expert's earlier search).
@@ -53,7 +90,9 @@ class OneStepRefiner:
     only for due keys already at least 10% / 30% / 60% down in the best outcome was tried: it kept
     +0.0038 / +0.0037 / +0.0006 of `miss_patience=99`'s +0.0070 over the default on those songs for
     6% / 9% / 11% less CPU than it: keys barely moving are the ones its extra corrections win.
-    benchmarks/results/expert_carry_pool25_rejected.json, expert_near_pool25_rejected.json.)
+    benchmarks/results/expert_carry_pool25_rejected.json, expert_near_pool25_rejected.json. Searching
+    a due key the last step's search left up with `patience`, not `miss_patience`, was tried: 1.13x
+    the default's simulations instead of 1.20x, none of the F1 kept, expert_pool50_giveup_amd.json.)
     `aimed=4,hold=off,miss_patience=99` plays like search="every" (-0.0015 +- 0.0020 on the 150-song
     pool, paired, 0.810 against its 0.807 with the little fingers disabled) for 1.35x the default's
     CPU, 0.36x search="every"'s (median per-song ratios): the chained aimed corrections are what the
@@ -61,14 +100,7 @@ class OneStepRefiner:
     expert_id_4fingers_aimed*_intel.json).
     """
 
-    def __init__(self, scene: Scene, search: str = "gated", budget: int = 8, hold_settled: bool = True,
-                 firm: float | None = None, patience: int | None = None, miss_patience: int | None = None,
-                 aimed: int | None = None, chain: str = "last", lead: int = 0, giveup: bool = False,
-                 memo: bool = True) -> None:
-        if search not in SEARCHES:
-            raise ValueError(f"unknown search {search!r}; known: {', '.join(SEARCHES)}")
-        if chain not in CHAINS:
-            raise ValueError(f"unknown chain {chain!r}; known: {', '.join(CHAINS)}")
+    def __init__(self, scene: Scene, settings: SearchSettings = SearchSettings()) -> None:
         self.scene = scene
         layout = scene.hand_layout
         self._wrist, self._tx = layout.wrist_pitch, layout.forearm_tx
@@ -79,23 +111,10 @@ class OneStepRefiner:
         self.outcome: mujoco.MjData | None = None  # the kept candidate's simulated step, if both hands kept one
         self.low, self.high = scene.action_low[:-1], scene.action_high[:-1]
         self._key_max = scene.key_range[:, 1]
-        self.search, self.budget = search, budget
-        self.hold_settled = hold_settled and search == "gated"
-        self.firm = FINE_SHAPING if firm is None else firm  # how firm and clean a press settles its hand
-        self.patience = PATIENCE if patience is None else patience
-        # the patience while a hand's best outcome still leaves a planned due key up (None: `patience`)
-        self.miss_patience = self.patience if miss_patience is None else miss_patience
-        self.aimed = GATED_AIMED if aimed is None else aimed  # the gated search's chained aimed corrections
-        self.chain = chain  # "last": each aimed correction builds on the last trial; "best": on each hand's best
-        self.lead = lead  # corrections of GATED_ORDER the gated search tries before the aimed ones
-        # giveup: a planned due key the last step's search left up is searched with `patience`, not
-        # `miss_patience` (the search already failed on it); `_given_up` holds those keys
-        self.giveup = giveup
-        # memo: a trial of controls already simulated this step reuses that outcome (the simulation
-        # is deterministic and the state the same, so every choice is as without it, in fewer
-        # simulations); chain=best repeats an aimed correction whenever the last one improved nothing
-        self.memo = memo
-        self._given_up = np.zeros(88, dtype=bool)
+        self.settings = settings
+        self.hold_settled = settings.hold and settings.search == "gated"
+        self.miss_patience = settings.patience if settings.miss_patience is None else settings.miss_patience
+        self.order = ORDERS[settings.order]
         self.simulated = 0  # one-step simulations so far (for cost accounting)
         # a list to trace each search into (None: no trace): per step, each trial's correction (a name
         # of CANDIDATE_NAMES or "aimed N") and both hands' scores, and whether each hand ended settled
@@ -187,12 +206,12 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
-        fresh = planned & ~self._given_up if self.giveup else planned  # due keys `miss_patience` is for
         # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
         best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
         simulated = []  # the correction each trial simulated
 
+        cfg = self.settings
         steps = []  # (name, score of hand 0, score of hand 1) of each trial, for `trace`
         outcomes = []  # each simulation's (key activations, key depths, fingertips)
         seen = {}  # the controls of each simulation this step -> its index
@@ -209,7 +228,7 @@ class OneStepRefiner:
                         delta[sl] = best[hand][1][sl]
             controls = np.clip(u + delta, self.low, self.high)
             key = controls.tobytes()
-            again = seen.get(key) if self.memo else None
+            again = seen.get(key) if cfg.memo else None
             if again is None:
                 simulated.append(delta)
                 outcome = self._simulate(data, controls)
@@ -226,9 +245,10 @@ class OneStepRefiner:
                 scores.append(score)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    best[hand] = [score, delta, _settled(goal_keys[region], planned[region], active, depth, self.firm),
-                                  index, bool(np.any(fresh[region] & ~active))]
-            steps.append((name if again is None else name + " (repeat)", *scores))
+                    settled = _settled(goal_keys[region], planned[region], active, depth, cfg.firm)
+                    best[hand] = [score, delta, settled, index, bool(np.any(planned[region] & ~active))]
+            if self.trace is not None:
+                steps.append((name if again is None else name + " (repeat)", *scores))
             return outcome, improved
 
         def best_so_far() -> tuple:
@@ -248,15 +268,10 @@ class OneStepRefiner:
             active, _, tips = outcome
             return delta + self._targeted(active, goal_keys, tips, key_xy, finger_of_key)
 
-        if self.search == "every":
+        if cfg.search == "every":
             self._search_every(self._candidates(pressing), trial, targeted)
         else:
             self._search_gated(lambda: self._candidates(pressing), trial, targeted, best, best_so_far)
-        if self.giveup:
-            self._given_up = np.zeros(len(goal_keys), dtype=bool)
-            for hand, region in enumerate(regions):
-                if not best[hand][2]:
-                    self._given_up |= region & planned & ~outcomes[best[hand][3]][0]
         if self.trace is not None:
             self.trace.append({"trials": steps, "settled": [bool(b[2]) for b in best]})
         out = u.copy()
@@ -288,24 +303,24 @@ class OneStepRefiner:
 
     def _search_gated(self, make_candidates, trial, targeted, best, best_so_far) -> None:
         """Simulates the tracked controls; while a hand is not settled (see `_settled`), tries
-        corrections: first the first `lead` of GATED_ORDER, then up to `aimed` aimed at the
+        corrections: first the first `lead` of the order (ORDERS), then up to `aimed` aimed at the
         mistakes of the last aimed trial's outcome and built on its correction (the tracked
         controls' for the first; chain="last"), or of each hand's best outcome so far and built
-        on its best correction (chain="best"), then the
-        others in the order of how often each won the full search on pool songs; it stops after
+        on its best correction (chain="best"), then the rest of the order; it stops after
         `budget` corrections, or after `patience` in a row that improve no unsettled hand (the
         mistake is one no correction fixes; `miss_patience` while a hand's best outcome leaves a
         planned due key up). The corrections are built only when the tracked controls' outcome
         leaves a hand unsettled."""
+        cfg = self.settings
         delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
         outcome, _ = trial(delta, CANDIDATE_NAMES[0])
         tried = misses = 0
         candidates = None
 
         def done() -> bool:
-            if tried >= self.budget or all(b[2] for b in best):
+            if tried >= cfg.budget or all(b[2] for b in best):
                 return True
-            return misses >= (self.miss_patience if any(b[4] for b in best) else self.patience)
+            return misses >= (self.miss_patience if any(b[4] for b in best) else cfg.patience)
 
         def fixed(order) -> bool:
             """Tries the fixed corrections of `order`; returns True when the search is done."""
@@ -318,11 +333,11 @@ class OneStepRefiner:
                 tried, misses = tried + 1, 0 if improved else misses + 1
             return done()
 
-        if fixed(GATED_ORDER[: self.lead]):
+        if fixed(self.order[: cfg.lead]):
             return
         aimed_tried = 0
-        while aimed_tried < self.aimed and not done():
-            base, seen = best_so_far() if self.chain == "best" else (delta, outcome)
+        while aimed_tried < cfg.aimed and not done():
+            base, seen = best_so_far() if cfg.chain == "best" else (delta, outcome)
             aimed = targeted(base, seen)
             if np.array_equal(aimed, base):  # nothing wrong to aim at (an unclean press)
                 break
@@ -330,7 +345,7 @@ class OneStepRefiner:
             outcome, improved = trial(aimed, f"aimed {aimed_tried}")
             tried, misses = tried + 1, 0 if improved else misses + 1
         if not done():
-            fixed(GATED_ORDER[self.lead :])
+            fixed(self.order[cfg.lead :])
 
 
 def _hand_slice(hand: int) -> slice:
