@@ -428,15 +428,15 @@ def test_the_trace_names_each_trial_in_the_order_the_search_tried_them():
     and lead=L puts the first L of the order before the first aimed correction."""
     from rp1m_bench.experts.refine import CANDIDATE_NAMES, ORDERS
 
-    for lead in (0, 2):
-        expert, trace = _traced(f"expert:aimed=2,lead={lead},firm=9,patience=99,budget=99")
+    for lead, order in ((0, "wins"), (2, "wins"), (2, "f1")):
+        expert, trace = _traced(f"expert:aimed=2,lead={lead},order={order},firm=9,patience=99,budget=99")
         simulations = sum(not name.endswith("(repeat)") for s in trace for name, *_ in s["trials"])
         assert len(trace) == 120 and simulations == expert.refiner.simulated
-        names = [[name for name, *_ in s["trials"]] for s in trace]
+        names = [[name.removesuffix(" (repeat)") for name, *_ in s["trials"]] for s in trace]  # memo: a repeat is named so
         assert all(n[0] == "tracked" for n in names)
         searched = [n for n in names if len(n) > 1]
         assert searched
-        expected = [CANDIDATE_NAMES[i] for i in ORDERS["wins"][:lead]]
+        expected = [CANDIDATE_NAMES[i] for i in ORDERS[order][:lead]]
         assert all(n[1 : 1 + lead] == expected for n in searched)
         assert any(n[1 + lead] == "aimed 1" for n in searched)
 
@@ -526,7 +526,7 @@ def test_expert_options_are_checked():
                        ("expert:order=alphabetical", "unknown order 'alphabetical'"), ("expert:aimed=-1", "aimed must be")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
-    assert make_actor("expert:hold=off,reuse=off").search.hold is False
+    assert make_actor("expert:hold=off,reuse=off").search_settings.hold is False
 
 
 def test_fingertip_jacobian_matches_finite_differences():

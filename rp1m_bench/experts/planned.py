@@ -51,7 +51,7 @@ class PlannedExpert:
     name = "expert"
 
     def __init__(
-        self, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
+        self, *, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
         cache: str = "disk", reuse: bool = True, ik: str = "trf", **search,
     ) -> None:
         """`search` are `refine.SearchSettings`' fields (search="every", budget=6, ...)."""
@@ -59,7 +59,7 @@ class PlannedExpert:
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
-        self.search = SearchSettings(**search)  # how the one-step search searches
+        self.search_settings = SearchSettings(**search)  # how the one-step search searches
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
         # and restrike postures solved in earlier rollouts of the song
@@ -69,7 +69,8 @@ class PlannedExpert:
         self.ik_iterations = ik_iterations
         self.ik = ik  # "trf" (`trf.solve`) or "scipy" (least_squares itself): the same solutions
         self.noise = noise  # std of gaussian action noise, as a fraction of each action's range
-        self.trace: list | None = None  # a list each step's search is traced into (`OneStepRefiner.trace`)
+        # a list each step's search is traced into (`OneStepRefiner.trace`), from the next `reset` on
+        self.trace: list | None = None
         self._trackers: dict[int, ServoTracker] = {}
 
     def reset(self, env, seed: int) -> None:
@@ -105,7 +106,7 @@ class PlannedExpert:
             self._trackers = {id(scene): ServoTracker(scene, self.horizon)}
         self.tracker = self._trackers[id(scene)]
         self.tracker.reset()
-        self.refiner = OneStepRefiner(scene, self.search)
+        self.refiner = OneStepRefiner(scene, self.search_settings)
         self.refiner.trace = self.trace
         self._last_step = -1
 

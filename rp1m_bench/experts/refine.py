@@ -78,13 +78,14 @@ class OneStepRefiner:
 
     search="gated" (the default) simulates the tracked controls first and searches only while a
     hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
-    half-pressed neighbour), trying the corrections that most often won first; it stops when
+    half-pressed neighbour), trying corrections in the order `order` (ORDERS); it stops when
     both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
     that helped neither (`miss_patience` in a row while a planned due key is still up); with
     `hold`, a settled hand keeps its best correction in the later trials. `aimed` (default
     GATED_AIMED) is how many corrections aimed at the last outcome's mistakes, each built on the one
     before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
-    search="every" tries every correction at every step (the expert's earlier search).
+    search="every" tries every correction at every step (the expert's earlier search; `budget`,
+    `hold`, `firm`, the patiences, `aimed`, `chain`, `lead` and `order` are the gated search's).
     (Trying the last step's kept corrections first, right after the tracked controls, was tried:
     -0.0075 +- 0.0045 F1 on the first 25 pool songs, paired, for 2% less CPU. Keeping `miss_patience`
     only for due keys already at least 10% / 30% / 60% down in the best outcome was tried: it kept
