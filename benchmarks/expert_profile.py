@@ -12,7 +12,9 @@ the rollout loop). Timing wrappers, not cProfile, so Python-heavy parts are not 
 
 The search is traced (`OneStepRefiner.trace`): simulated candidates per control step, and per
 correction how often it was tried and how often it raised an unsettled hand's best score at the
-step (a "win"); trials after a step's last win are the ones a perfect stopping rule would save.
+step (a "win") and, of those, how often it raised that hand's F1 too (not only the firmness of
+its press: "f1_wins"); trials after a step's last win are the ones a perfect stopping rule would
+save; steps that spend the whole budget, and their share of the simulations.
 """
 
 from __future__ import annotations
@@ -68,29 +70,35 @@ class Clock:
 
 def search_stats(trace: list[dict]) -> dict:
     """Returns per-step trial counts and, per correction, trials and wins (see the module docstring)."""
-    tried, wins, after_last = Counter(), Counter(), 0
-    counts, simulations = [], 0
+    tried, wins, f1_wins, after_last = Counter(), Counter(), Counter(), 0
+    counts, simulations, full_budget = [], 0, 0  # full_budget: simulations in steps of the most trials
     searched = 0
     for step in trace:
         trials = step["trials"]
         counts.append(len(trials))
         simulations += sum(not name.endswith("(repeat)") for name, *_ in trials)  # a repeat reuses an outcome
-        best = [trials[0][1], trials[0][2]]
+        best = [list(trials[0][1::2]), list(trials[0][2::2])]  # per hand: its best trial's (score, F1)
         last_win = 0
         for i, (name, *scores) in enumerate(trials):
             tried[name] += 1
             if i == 0:
                 continue
-            won = False
+            won = raised = False
             for hand in (0, 1):
-                if scores[hand] > best[hand] + 1e-9:
-                    best[hand], won = scores[hand], True
+                score, f1 = scores[hand], scores[2 + hand]
+                if score > best[hand][0] + 1e-9:
+                    raised |= f1 > best[hand][1] + 1e-9
+                    best[hand], won = [score, f1], True
             if won:
                 wins[name] += 1
+                f1_wins[name] += raised
                 last_win = i
         after_last += len(trials) - 1 - last_win
         searched += len(trials) > 1
     counts = np.array(counts)
+    for step in trace:
+        if len(step["trials"]) == counts.max():
+            full_budget += sum(not name.endswith("(repeat)") for name, *_ in step["trials"])
     return {
         "steps": len(counts),
         "candidates_per_step_mean": float(counts.mean()),  # trials, a repeat of controls included
@@ -98,7 +106,11 @@ def search_stats(trace: list[dict]) -> dict:
         "steps_searched_share": searched / len(counts),  # steps with any correction after the tracked controls
         "candidates_histogram": {int(k): int(v) for k, v in sorted(Counter(counts.tolist()).items())},
         "trials_after_last_win_share": after_last / max(1, int(counts.sum() - len(counts))),  # of the corrections
-        "per_correction": {name: {"tried": tried[name], "wins": wins[name],
+        # steps with the most trials (the whole budget) and their share of the simulations
+        "steps_at_most_trials_share": float(np.mean(counts == counts.max())),
+        "simulations_in_steps_at_most_trials_share": full_budget / max(1, simulations),
+        # per correction: tried, raised a hand's best score ("wins"), and of those raised its F1 too
+        "per_correction": {name: {"tried": tried[name], "wins": wins[name], "f1_wins": f1_wins[name],
                                   "win_rate": wins[name] / tried[name] if name != refine.CANDIDATE_NAMES[0] else None}
                            for name in sorted(tried, key=lambda n: -tried[n])},
     }

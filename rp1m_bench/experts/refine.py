@@ -118,7 +118,7 @@ class OneStepRefiner:
         self.order = ORDERS[settings.order]
         self.simulated = 0  # one-step simulations so far (for cost accounting)
         # a list to trace each search into (None: no trace): per step, each trial's correction (a name
-        # of CANDIDATE_NAMES or "aimed N") and both hands' scores, and whether each hand ended settled
+        # of CANDIDATE_NAMES or "aimed N"), both hands' scores and F1, and whether each hand ended settled
         self.trace: list | None = None
 
     def _candidates(self, pressing: list[set[int]]) -> list[np.ndarray]:
@@ -213,7 +213,7 @@ class OneStepRefiner:
         simulated = []  # the correction each trial simulated
 
         cfg = self.settings
-        steps = []  # (name, score of hand 0, score of hand 1) of each trial, for `trace`
+        steps = []  # (name, both hands' scores, both hands' F1) of each trial, for `trace`
         outcomes = []  # each simulation's (key activations, key depths, fingertips)
         seen = {}  # the controls of each simulation this step -> its index
 
@@ -239,17 +239,18 @@ class OneStepRefiner:
             else:  # these controls were simulated this step: the same outcome, no new best (`memo`)
                 index, outcome = again, outcomes[again]
             improved = False
-            scores = []
+            scores, f1s = [], []
             for hand, region in enumerate(regions):
                 active, depth = outcome[0][region], outcome[1][region]
-                score, _ = _score(goal_keys[region], active, depth)
+                score, f1 = _score(goal_keys[region], active, depth)
                 scores.append(score)
+                f1s.append(f1)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
                     settled = _settled(goal_keys[region], planned[region], active, depth, cfg.firm)
                     best[hand] = [score, delta, settled, index, bool(np.any(planned[region] & ~active))]
             if self.trace is not None:
-                steps.append((name if again is None else name + " (repeat)", *scores))
+                steps.append((name if again is None else name + " (repeat)", *scores, *f1s))
             return outcome, improved
 
         def best_so_far() -> tuple:
