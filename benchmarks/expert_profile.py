@@ -87,7 +87,7 @@ def search_stats(trace: list[dict]) -> dict:
             for hand in (0, 1):
                 score, f1 = scores[hand], scores[2 + hand]
                 if score > best[hand][0] + 1e-9:
-                    raised |= f1 > best[hand][1] + 1e-9
+                    raised |= bool(f1 > best[hand][1] + 1e-9)
                     best[hand], won = [score, f1], True
             if won:
                 wins[name] += 1
