@@ -2,6 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/expert_profile.py [--split train] [--subset 12]
        [--actors [LABEL=]SPEC ...] [--json benchmarks/results/expert_profile.json] [--plot out.png]
+       .venv/bin/python benchmarks/expert_profile.py --replot RESULT.json --plot out.png
 
 One process, one BLAS thread, as `collect` runs a worker. Each song is played twice per actor: the
 first pass fills the expert's precompute cache (in memory), the second, the cost of every later
@@ -175,7 +176,10 @@ def plot(results: dict, path: Path) -> None:
         bx.bar(np.arange(len(names)) + i * width, [pc.get(n, {"tried": 0})["tried"] / steps for n in names],
                width, alpha=0.35, color=f"C{i}")
         bx.bar(np.arange(len(names)) + i * width, [pc.get(n, {"wins": 0})["wins"] / steps for n in names],
-               width, color=f"C{i}", label=f"{k}: wins (solid) / tried (pale)")
+               width, color=f"C{i}", label=f"{k}: tried (pale) / wins (solid) / raised F1 (hatched)")
+        if any("f1_wins" in v for v in pc.values()):  # older results have no F1 per trial
+            bx.bar(np.arange(len(names)) + i * width, [pc.get(n, {}).get("f1_wins", 0) / steps for n in names],
+                   width, color=f"C{i}", hatch="////", edgecolor="k", linewidth=0)
     bx.set_xticks(np.arange(len(names)) + 0.4 - width / 2, names, rotation=45, ha="right", fontsize=7)
     bx.set(ylabel="per control step", title="the search's corrections")
     bx.legend(fontsize=7)
@@ -191,7 +195,11 @@ def main() -> None:
     parser.add_argument("--actors", nargs="+", default=["default=expert"])
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks/results/expert_profile.json")
     parser.add_argument("--plot", type=Path)
+    parser.add_argument("--replot", type=Path, help="only draw --plot from this earlier --json result")
     args = parser.parse_args()
+    if args.replot:
+        plot(json.loads(args.replot.read_text())["results"], args.plot)
+        return
     songs = split_songs(args.split, args.subset if args.split == "train" else None)
     if args.split != "train":
         songs = songs[: args.subset]
