@@ -72,12 +72,12 @@ class Clock:
 def search_stats(trace: list[dict]) -> dict:
     """Returns per-step trial counts and, per correction, trials and wins (see the module docstring)."""
     tried, wins, f1_wins, after_last = Counter(), Counter(), Counter(), 0
-    counts, simulations, full_budget = [], 0, 0  # full_budget: simulations in steps of the most trials
+    counts, simulations = [], []  # per step: trials, and simulations (a repeat reuses an outcome)
     searched = 0
     for step in trace:
         trials = step["trials"]
         counts.append(len(trials))
-        simulations += sum(not name.endswith("(repeat)") for name, *_ in trials)  # a repeat reuses an outcome
+        simulations.append(sum(not name.endswith(refine.REPEAT) for name, *_ in trials))
         best = [list(trials[0][1::2]), list(trials[0][2::2])]  # per hand: its best trial's (score, F1)
         last_win = 0
         for i, (name, *scores) in enumerate(trials):
@@ -96,20 +96,19 @@ def search_stats(trace: list[dict]) -> dict:
                 last_win = i
         after_last += len(trials) - 1 - last_win
         searched += len(trials) > 1
-    counts = np.array(counts)
-    for step in trace:
-        if len(step["trials"]) == counts.max():
-            full_budget += sum(not name.endswith("(repeat)") for name, *_ in step["trials"])
+    counts, simulations = np.array(counts), np.array(simulations)
+    whole_budget = counts == counts.max()  # the steps of the most trials
     return {
         "steps": len(counts),
         "candidates_per_step_mean": float(counts.mean()),  # trials, a repeat of controls included
-        "search_simulations_per_step_mean": simulations / len(counts),
+        "search_simulations_per_step_mean": float(simulations.mean()),
         "steps_searched_share": searched / len(counts),  # steps with any correction after the tracked controls
         "candidates_histogram": {int(k): int(v) for k, v in sorted(Counter(counts.tolist()).items())},
         "trials_after_last_win_share": after_last / max(1, int(counts.sum() - len(counts))),  # of the corrections
         # steps with the most trials (the whole budget) and their share of the simulations
-        "steps_at_most_trials_share": float(np.mean(counts == counts.max())),
-        "simulations_in_steps_at_most_trials_share": full_budget / max(1, simulations),
+        "steps_at_most_trials_share": float(whole_budget.mean()),
+        "simulations_in_steps_at_most_trials_share": float(simulations[whole_budget].sum()
+                                                           / max(1, simulations.sum())),
         # per correction: tried, raised a hand's best score ("wins"), and of those raised its F1 too
         "per_correction": {name: {"tried": tried[name], "wins": wins[name], "f1_wins": f1_wins[name],
                                   "win_rate": wins[name] / tried[name] if name != refine.CANDIDATE_NAMES[0] else None}

@@ -22,6 +22,7 @@ WRIST_STEPS = (0.04, -0.04, 0.12, -0.12)  # rad of wrist pitch tried
 TARGETED_ROUNDS = 4  # corrections aimed at the last simulated outcome's mistakes
 LATERAL_STEPS = (0.003, -0.003, 0.007, -0.007)  # m of forearm travel tried
 SEARCHES = ("gated", "every")
+REPEAT = " (repeat)"  # the suffix of a traced trial that reused an outcome simulated earlier at the step
 CHAINS = ("last", "best")  # what the gated search's next aimed correction builds on (see `_search_gated`)
 # The gated search's orders of its fixed corrections (indices into `_candidates`), from how often
 # each correction won the full search on 8 pool songs (3,361 steps x 2 hands), where it raised F1 +
@@ -250,7 +251,7 @@ class OneStepRefiner:
                     settled = _settled(goal_keys[region], planned[region], active, depth, cfg.firm)
                     best[hand] = [score, delta, settled, index, bool(np.any(planned[region] & ~active))]
             if self.trace is not None:
-                steps.append((name if again is None else name + " (repeat)", *scores, *f1s))
+                steps.append((name if again is None else name + REPEAT, *scores, *f1s))
             return outcome, improved
 
         def best_so_far() -> tuple:
