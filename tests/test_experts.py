@@ -523,7 +523,8 @@ def test_expert_options_are_checked():
                        ("expert:miss_patience=0", "miss_patience must be at least 1"),
                        ("expert:ik=newton", "unknown IK solver 'newton'"),
                        ("expert:chain=sideways", "unknown chain 'sideways'"), ("expert:lead=-1", "lead must be at least 0"),
-                       ("expert:order=alphabetical", "unknown order 'alphabetical'"), ("expert:aimed=-1", "aimed must be")):
+                       ("expert:order=alphabetical", "unknown order 'alphabetical'"), ("expert:aimed=-1", "aimed must be"),
+                       ("expert:press_depth=0.5", r"press_depth must be within \[0, 0.02\] m, got 0.5")):
         with pytest.raises(ActorError, match=named):  # one error, naming the bad value
             make_actor(bad)
     assert make_actor("expert:hold=off,reuse=off").search_settings.hold is False

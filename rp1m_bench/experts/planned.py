@@ -31,6 +31,7 @@ from rp1m_bench.music.goals import BLACK_KEYS
 # player, the black keys end at x = 0.015 and their tops are at z = 0.035). The fingertip site
 # sits about 1 cm above the finger pad.
 PRESS_DEPTH = 0.004  # target below the key top: firm enough to hold the key past threshold
+MAX_PRESS_DEPTH = 0.02  # m: deeper than any key travels (`press_depth`'s bound)
 HOVER_Z = 0.062  # idle fingertip sites at least this high: the pads clear the black keys
 WHITE_X_RANGE = (0.038, 0.07)  # press white keys in front of the black keys (which end at 0.015)
 BLACK_X_RANGE = (-0.04, 0.008)  # anywhere along a black key, short of its front edge
@@ -52,13 +53,17 @@ class PlannedExpert:
 
     def __init__(
         self, *, horizon: int = 3, ik_iterations: int = 12, noise: float = 0.0, refine: bool = True,
-        cache: str = "disk", reuse: bool = True, ik: str = "trf", **search,
+        cache: str = "disk", reuse: bool = True, ik: str = "trf", press_depth: float = PRESS_DEPTH, **search,
     ) -> None:
-        """`search` are `refine.SearchSettings`' fields (search="every", budget=6, ...)."""
+        """`search` are `refine.SearchSettings`' fields (search="every", budget=6, ...); `press_depth`
+        (m) is how far below the key top a pressing fingertip is aimed (PRESS_DEPTH)."""
         if ik not in kinematics.SOLVERS:  # HandKinematics checks too; here a bad option fails when the actor is made
             raise ValueError(f"unknown IK solver {ik!r}; known: {', '.join(kinematics.SOLVERS)}")
         if cache not in MODES:
             raise ValueError(f"unknown cache mode {cache!r}; known: {', '.join(MODES)}")
+        if not 0.0 <= press_depth <= MAX_PRESS_DEPTH:
+            raise ValueError(f"press_depth must be within [0, {MAX_PRESS_DEPTH}] m, got {press_depth}")
+        self.press_depth = press_depth
         self.search_settings = SearchSettings(**search)  # how the one-step search searches
         self.cache = cache
         # reuse what was already computed: the search's simulated step (`PianoEnv.offer_step`),
@@ -90,7 +95,7 @@ class PlannedExpert:
         self._points = points
         song = env.song
         disabled = tuple(env.config.disabled_fingers)
-        settings = {"ik_iterations": self.ik_iterations, "ik": self.ik,
+        settings = {"ik_iterations": self.ik_iterations, "ik": self.ik, "press_depth": self.press_depth,
                     **cache.constants(sys.modules[__name__], plan_module, kinematics)}
         k = cache.key(song.notes, data.qpos, points, disabled, settings)
         entry = cache.load(k, self.cache)
@@ -204,7 +209,7 @@ class PlannedExpert:
             if f in playing:
                 k = playing[f]
                 x = BLACK_X_RANGE if BLACK_KEYS[k] else WHITE_X_RANGE
-                z = pts[k, 2] - PRESS_DEPTH
+                z = pts[k, 2] - self.press_depth
                 lower[f] = (x[0], pts[k, 1] - Y_SLACK, z)
                 upper[f] = (x[1], pts[k, 1] + Y_SLACK, z)
                 weights[f] = PRESS_WEIGHTS
