@@ -2,9 +2,11 @@
 noisy labels vs DART's clean labels, rollouts per song, transposed rollouts — scored on both splits.
 
     .venv/bin/python benchmarks/data_recipe.py [--arms dart-k4 noisy-k4 ...] [--steps 10000]
+        [--policy dp-t --set lr_warmup_steps=200 inference=ddim inference_steps=10]
 
-Each arm collects its dataset (`collect`, resumable) under `--runs/<arm>/rp1m`, trains BC-MLP
-(`train`, resumable; in-distribution F1 every `--eval-every` steps for the learning curve), then
+Each arm collects its dataset (`collect`, resumable) under `--runs/<arm>/rp1m`, trains the policy
+(BC-MLP unless `--policy`; `train`, resumable; in-distribution F1 every `--eval-every` steps for
+the learning curve, acting as the config and `--set` say), then
 scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
 after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
 drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for the whole pool).
@@ -35,6 +37,7 @@ ARMS = {
 
 
 def run_arm(arm: str, args) -> dict:
+    from policies import make_config
     from rp1m_bench.dataset import collect, episodes_table
     from rp1m_bench.evaluation import score_splits
     from rp1m_bench.music.splits import split_songs
@@ -51,9 +54,10 @@ def run_arm(arm: str, args) -> dict:
     table = episodes_table(root)
     expert_cpu_s = expert_cpu_seconds(root)
     started = time.perf_counter()
-    run = train(TrainSettings(policy="bc-mlp", songs=args.songs, steps=args.steps, seed=args.seed, root=root,
-                              out=args.runs / arm / f"bc-mlp-s{args.seed}", eval_every=args.eval_every,
-                              eval_songs=12, eval_workers=args.workers, wandb_mode="disabled", progress=False))
+    run = train(TrainSettings(policy=args.policy, songs=args.songs, steps=args.steps, seed=args.seed, root=root,
+                              out=args.runs / arm / f"{args.policy}-s{args.seed}", eval_every=args.eval_every,
+                              eval_songs=12, eval_workers=args.workers, wandb_mode="disabled", progress=False,
+                              overrides=args.overrides))
     train_s = time.perf_counter() - started
     scores = score_splits(run.out / "checkpoint", None, 0, args.workers)
     return {
@@ -61,7 +65,8 @@ def run_arm(arm: str, args) -> dict:
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
                     "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1),
                     "expert_cpu_s": round(expert_cpu_s, 1)},
-        "train": {"steps": run.step, "batch_size": 1024, "samples_per_second": round(run.samples_per_second, 1),
+        "train": {"steps": run.step, "batch_size": make_config(args.policy, args.overrides).batch_size,
+                  "samples_per_second": round(run.samples_per_second, 1),
                   "wall_s": round(train_s, 1)},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in run.history if "eval_f1" in h],
         "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
@@ -79,7 +84,10 @@ def plot(report: dict, path: Path) -> None:
     for row in report["arms"].values():
         pts = row["id_f1_by_step"]
         curve.plot([p["step"] for p in pts], [p["f1"] for p in pts], marker="o", label=row["arm"])
-    curve.set(xlabel="training steps (batch 1024)", ylabel="in-distribution F1", title=f"BC-MLP, {report['settings']['songs']} songs")
+    policy = report["settings"].get("policy", "bc-mlp").upper()
+    batch = next(iter(report["arms"].values()))["train"]["batch_size"]
+    curve.set(xlabel=f"training steps (batch {batch})", ylabel="in-distribution F1",
+              title=f"{policy}, {report['settings']['songs']} songs")
     curve.grid(alpha=0.3)
     curve.legend(frameon=False, fontsize=8)
     names = list(report["arms"])
@@ -102,6 +110,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000)
     parser.add_argument("--eval-every", type=int, default=2500)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--policy", default="bc-mlp", help="bc-mlp, bet, dp-u or dp-t")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="override the policy's config")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
@@ -111,7 +121,11 @@ def main() -> None:
     if args.plot_only:
         plot(report, args.out.with_suffix(".png"))
         return
-    report["settings"] = {"policy": "bc-mlp", "songs": args.songs, "steps": args.steps, "seed": args.seed,
+    from rp1m_bench.cli import _parse_override  # the CLI's --set: yaml values
+
+    args.overrides = dict(_parse_override(o) for o in args.set)
+    report["settings"] = {"policy": args.policy, "overrides": args.overrides, "songs": args.songs,
+                          "steps": args.steps, "seed": args.seed,
                           "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
     for arm in args.arms:
         done = report["arms"].get(arm)
