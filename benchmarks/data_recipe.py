@@ -10,8 +10,7 @@ the learning curve, acting as the config and `--set` say), then
 scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
 after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
 drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for the whole pool).
-Redraw a report's figure without running anything: `--plot-only`. `--rescore ddpm ddim-10 ...` also
-scores each arm's final checkpoint acting with those inference modes (diffusion policies), once.
+Redraw a report's figure without running anything: `--plot-only`.
 """
 
 from __future__ import annotations
@@ -75,25 +74,6 @@ def run_arm(arm: str, args) -> dict:
     }
 
 
-def rescore(arm: str, row: dict, args, report: dict) -> None:
-    """Scores the arm's final checkpoint on both splits acting with each `--rescore` mode not yet in
-    `row["rescored"]`, writing the report after each."""
-    from rp1m_bench.evaluation import score_splits
-
-    checkpoint = args.runs / arm / f"{args.policy}-s{args.seed}" / "checkpoint"
-    for inference in args.rescore:
-        if inference in row.setdefault("rescored", {}):
-            continue
-        print(f"{arm}: scoring acting with {inference}", flush=True)
-        scores = score_splits(checkpoint, inference, 0, args.workers)
-        row["rescored"][inference] = {
-            f"{short}_{metric}": scores[split][metric]
-            for short, split in (("id", "in_distribution"), ("ood", "out_of_distribution"))
-            for metric in ("precision", "recall", "f1", "onset_f1")}
-        report.update(provenance())
-        args.out.write_text(json.dumps(report, indent=1) + "\n")
-
-
 def plot(report: dict, path: Path) -> None:
     import matplotlib
 
@@ -136,8 +116,6 @@ def main() -> None:
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
     parser.add_argument("--plot-only", action="store_true", help="redraw --out's figure from its JSON")
-    parser.add_argument("--rescore", nargs="*", default=[], metavar="INFERENCE",
-                        help="also score the final checkpoints acting with these modes (ddpm, ddim-N)")
     args = parser.parse_args()
     report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
     if args.plot_only:
@@ -152,11 +130,9 @@ def main() -> None:
     for arm in args.arms:
         done = report["arms"].get(arm)
         if done and done["train"]["steps"] == args.steps:
-            rescore(arm, done, args, report)
             continue
         print(f"{arm}: collecting, training, scoring", flush=True)
         report["arms"][arm] = run_arm(arm, args)
-        rescore(arm, report["arms"][arm], args, report)
         report.update(provenance())
         args.out.write_text(json.dumps(report, indent=1) + "\n")
         plot(report, args.out.with_suffix(".png"))
