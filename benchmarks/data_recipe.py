@@ -1,8 +1,9 @@
-"""Which data teaches: BC-MLP at 12 songs trained on collections that differ in one thing each —
+"""Which data teaches: a policy (BC-MLP) at 12 songs trained on collections that differ in one thing each —
 noisy labels vs DART's clean labels, rollouts per song, transposed rollouts — scored on both splits.
 
     .venv/bin/python benchmarks/data_recipe.py [--arms dart-k4 noisy-k4 ...] [--steps 10000]
-        [--policy dp-t --set lr_warmup_steps=200 inference=ddim inference_steps=10]
+        [--policy dp-t --set lr_warmup_steps=200 inference=ddim inference_steps=10
+         --runs runs/dpt_curve --out benchmarks/results/dpt_curve_12.json]   # one policy per --out
 
 Each arm collects its dataset (`collect`, resumable) under `--runs/<arm>/rp1m`, trains the policy
 (BC-MLP unless `--policy`; `train`, resumable; in-distribution F1 every `--eval-every` steps for
@@ -85,8 +86,8 @@ def plot(report: dict, path: Path) -> None:
         pts = row["id_f1_by_step"]
         curve.plot([p["step"] for p in pts], [p["f1"] for p in pts], marker="o", label=row["arm"])
     policy = report["settings"].get("policy", "bc-mlp").upper()
-    batch = next(iter(report["arms"].values()))["train"]["batch_size"]
-    curve.set(xlabel=f"training steps (batch {batch})", ylabel="in-distribution F1",
+    batches = sorted({row["train"]["batch_size"] for row in report["arms"].values()})
+    curve.set(xlabel=f"training steps (batch {', '.join(map(str, batches))})", ylabel="in-distribution F1",
               title=f"{policy}, {report['settings']['songs']} songs")
     curve.grid(alpha=0.3)
     curve.legend(frameon=False, fontsize=8)
@@ -121,9 +122,16 @@ def main() -> None:
     if args.plot_only:
         plot(report, args.out.with_suffix(".png"))
         return
+    from policies import make_config
     from rp1m_bench.cli import _parse_override  # the CLI's --set: yaml values
 
     args.overrides = dict(_parse_override(o) for o in args.set)
+    make_config(args.policy, args.overrides)  # a bad policy or --set key fails here, before any collection
+    before = report.get("settings", {})
+    trained = (before.get("policy", "bc-mlp"), before.get("overrides", {}))
+    if report["arms"] and trained != (args.policy, args.overrides):
+        sys.exit(f"{args.out} holds {trained[0]} arms trained with overrides {trained[1]}; "
+                 f"for {args.policy} with {args.overrides} use another --out and --runs")
     report["settings"] = {"policy": args.policy, "overrides": args.overrides, "songs": args.songs,
                           "steps": args.steps, "seed": args.seed,
                           "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
