@@ -257,6 +257,23 @@ def test_restrike_postures_are_solved_once_per_song(monkeypatch, tmp_path):
     assert first > 0 and solved_warm < solved_cold
 
 
+def test_press_depth_is_part_of_the_precompute_key(monkeypatch, tmp_path):
+    """A deeper press target is another precompute (its own cache entry, lower pressing targets),
+    not the default's reused."""
+    from rp1m_bench.experts import cache
+    from rp1m_bench.experts.planned import PlannedExpert
+
+    monkeypatch.setenv("RP1M_EXPERT_CACHE", str(tmp_path))
+    cache.clear_memory()
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    default, deep = PlannedExpert(), PlannedExpert(press_depth=0.008)
+    default.reset(env, seed=0)
+    deep.reset(env, seed=0)
+    assert len(list(tmp_path.glob("*.npz"))) == 2
+    assert not np.array_equal(default._targets, deep._targets)
+
+
 def test_a_corrupt_cache_entry_is_recomputed(monkeypatch, tmp_path):
     from rp1m_bench.experts import cache
     from rp1m_bench.experts.planned import PlannedExpert
