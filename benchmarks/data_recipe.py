@@ -38,7 +38,6 @@ ARMS = {
 
 
 def run_arm(arm: str, args) -> dict:
-    from policies import make_config
     from rp1m_bench.dataset import collect, episodes_table
     from rp1m_bench.evaluation import score_splits
     from rp1m_bench.music.splits import split_songs
@@ -66,7 +65,7 @@ def run_arm(arm: str, args) -> dict:
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
                     "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1),
                     "expert_cpu_s": round(expert_cpu_s, 1)},
-        "train": {"steps": run.step, "batch_size": make_config(args.policy, args.overrides).batch_size,
+        "train": {"steps": run.step, "batch_size": args.batch_size,
                   "samples_per_second": round(run.samples_per_second, 1),
                   "wall_s": round(train_s, 1)},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in run.history if "eval_f1" in h],
@@ -126,7 +125,8 @@ def main() -> None:
     from rp1m_bench.cli import _parse_override  # the CLI's --set: yaml values
 
     args.overrides = dict(_parse_override(o) for o in args.set)
-    make_config(args.policy, args.overrides)  # a bad policy or --set key fails here, before any collection
+    # the policy's config: a bad policy or --set key fails here, before any collection
+    args.batch_size = make_config(args.policy, args.overrides).batch_size
     before = report.get("settings", {})
     trained = (before.get("policy", "bc-mlp"), before.get("overrides", {}))
     if report["arms"] and trained != (args.policy, args.overrides):
