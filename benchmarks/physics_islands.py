@@ -1,0 +1,158 @@
+"""MuJoCo's island decomposition of the constraint solve, on and off, side by side per song.
+
+Usage: .venv/bin/python benchmarks/physics_islands.py [--split train] [--subset 50] [--actor expert]
+       [--workers 2] [--json benchmarks/results/physics_islands.json]
+
+mujoco 4.0.1 solves each island of the constraint problem on its own by default (robopianist's
+mujoco 2.3 had one solve); `mjDSBL_ISLAND` turns that off. The scene's 88 keys resting on their
+joint limits are 88 islands beside the hands' one or two. Per song, in one worker process: the
+actor plays the song once to fill its precompute cache, then once per mode (the order alternating
+from song to song, so a drifting VM favours neither), and the do-nothing actor plays it once per
+mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds per
+550-step chunk, simulated control steps per step; paired per song: the F1 difference, its
+standard error, the median CPU ratio. The two modes are not the same bits: a rollout diverges
+chaotically from the first differing step, so per-song F1 differences are noise around the
+mean difference, which is what the numbers say. Written after every song; a rerun with the same
+settings keeps the songs done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
+
+from rp1m_bench.atomic import write_file
+from rp1m_bench.music.splits import split_songs
+from rp1m_bench.parallel import fan_out
+from rp1m_bench.progress import progress_bar
+
+MODES = {"islands": 0, "no_islands": int(mujoco.mjtDisableBit.mjDSBL_ISLAND)}
+
+
+def play_song(song_id: str, index: int, actor_spec: str) -> dict:
+    """Returns one song's rows: per mode the actor's F1, CPU-s per chunk, simulated steps per step,
+    and the do-nothing actor's CPU-s per chunk."""
+    from threadpoolctl import threadpool_limits
+
+    from rp1m_bench.actors import make_actor
+    from rp1m_bench.evaluation.metrics import rollout_metrics
+    from rp1m_bench.music import load_song
+    from rp1m_bench.play import episode_seed, rollout, worker_env
+
+    env = worker_env()
+    song = load_song(song_id)
+    env.set_song(song)
+    seed = episode_seed(0, song_id)
+    actor, none = make_actor(actor_spec), make_actor("none")
+    scale = 550 / song.n_steps
+    flags = env.model.opt.disableflags
+    out = {}
+
+    def timed(who, mode):
+        env.model.opt.disableflags = (flags & ~MODES["no_islands"]) | MODES[mode]
+        start = time.process_time()
+        episode = rollout(env, who, seed)
+        cpu = time.process_time() - start
+        sims = getattr(who, "simulated_steps", 0) + song.n_steps - env.adopted_steps
+        return rollout_metrics(episode)["f1"], cpu * scale, sims / song.n_steps
+
+    try:
+        with threadpool_limits(limits=1):
+            timed(actor, "islands")  # fills the actor's precompute cache: every later pass is a cached rollout
+            order = list(MODES) if index % 2 == 0 else list(MODES)[::-1]
+            for mode in order:
+                f1, cpu, sims = timed(actor, mode)
+                out[mode] = {"f1": f1, "cpu_s_per_chunk": cpu, "sims_per_step": sims}
+            for mode in order:
+                out[mode]["env_only_cpu_s_per_chunk"] = timed(none, mode)[1]
+    finally:
+        env.model.opt.disableflags = flags
+    return out
+
+
+def summarise(per_song: dict) -> dict:
+    rows = list(per_song.values())
+    summary = {}
+    for mode in MODES:
+        summary[mode] = {k: float(np.median([r[mode][k] for r in rows]))
+                         for k in ("cpu_s_per_chunk", "env_only_cpu_s_per_chunk", "sims_per_step")}
+        summary[mode]["mean_f1"] = float(np.mean([r[mode]["f1"] for r in rows]))
+        summary[mode]["median_f1"] = float(np.median([r[mode]["f1"] for r in rows]))
+        summary[mode]["share_f1_ge_0.75"] = float(np.mean([r[mode]["f1"] >= 0.75 for r in rows]))
+    diff = np.array([r["no_islands"]["f1"] - r["islands"]["f1"] for r in rows])
+    ratio = lambda key: float(np.median([r["no_islands"][key] / r["islands"][key] for r in rows]))  # noqa: E731
+    summary["paired"] = {
+        "songs": len(rows),
+        "f1_diff_mean": float(diff.mean()),
+        "f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
+        "songs_higher": int((diff > 0).sum()), "songs_lower": int((diff < 0).sum()),
+        "songs_identical": int((diff == 0).sum()),
+        "median_cpu_ratio": ratio("cpu_s_per_chunk"),
+        "median_env_only_cpu_ratio": ratio("env_only_cpu_s_per_chunk"),
+        "median_sims_ratio": ratio("sims_per_step"),
+    }
+    return summary
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--split", default="train")
+    p.add_argument("--subset", type=int, default=50, help="a nested pool subset (12, 25, 50, 100, 150; 0: the whole split)")
+    p.add_argument("--limit", type=int, default=0, help="only the first N of those songs (0: all)")
+    p.add_argument("--actor", default="expert:cache=memory", help="actor spec (the expert's precompute cache in memory)")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--json", default=str(REPO / "benchmarks/results/physics_islands.json"))
+    args = p.parse_args()
+
+    songs = split_songs(args.split, args.subset or None)[: args.limit or None]
+    settings = {"split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor, "workers": args.workers,
+                "mujoco": mujoco.__version__}
+    out = Path(args.json)
+    per_song = {}
+    if out.exists():
+        old = json.loads(out.read_text())
+        if old.get("settings") == settings:
+            per_song = old["per_song"]
+    todo = {s: (s, i, args.actor) for i, s in enumerate(songs) if s not in per_song}
+
+    def write(complete: bool) -> None:
+        ordered = {s: per_song[s] for s in songs if s in per_song}
+        result = {"benchmark": "physics_islands", "settings": settings, **provenance(), "complete": complete,
+                  "summary": summarise(ordered) if ordered else None, "per_song": ordered}
+        text = json.dumps(result, indent=1) + "\n"
+        write_file(out, lambda tmp: tmp.write_text(text))
+
+    errors = {}
+    with progress_bar(True, "songs", len(todo)) as advance:
+        for song, row in fan_out(play_song, todo, workers=args.workers):
+            if isinstance(row, Exception):
+                errors[song] = repr(row)
+                print(f"{song}: {row!r}", file=sys.stderr)
+            else:
+                per_song[song] = row
+                write(False)
+            advance()
+    write(not errors and len(per_song) == len(songs))
+    s = summarise({k: per_song[k] for k in songs if k in per_song})
+    for mode in MODES:
+        m = s[mode]
+        print(f"{mode:11s} F1 mean {m['mean_f1']:.4f} median {m['median_f1']:.4f} >=0.75 {m['share_f1_ge_0.75']:.1%}  "
+              f"CPU-s/chunk {m['cpu_s_per_chunk']:.2f} (env only {m['env_only_cpu_s_per_chunk']:.2f})  "
+              f"sims/step {m['sims_per_step']:.2f}")
+    pr = s["paired"]
+    print(f"no_islands - islands: F1 {pr['f1_diff_mean']:+.4f} +- {pr['f1_diff_se']:.4f} "
+          f"(higher {pr['songs_higher']}, lower {pr['songs_lower']}, identical {pr['songs_identical']}); "
+          f"CPU x{pr['median_cpu_ratio']:.3f}, env only x{pr['median_env_only_cpu_ratio']:.3f}")
+
+
+if __name__ == "__main__":
+    main()
