@@ -13,6 +13,8 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_finger
     from robopianist.suite.tasks import piano_with_shadow_hands
     from robopianist.wrappers.evaluation import MidiEvaluationWrapper
 
+    from rp1m_bench.env.scene import set_solver_options
+
     task = piano_with_shadow_hands.PianoWithShadowHands(
         midi=music.load(piece, stretch=1.25),
         n_steps_lookahead=10,
@@ -26,6 +28,7 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_finger
     )
     for hand in (task.right_hand, task.left_hand):
         hand.observables.fingertip_positions.enabled = True
+    set_solver_options(task.root_entity.mjcf_model)  # the same solver options as ours (see scene)
     env = composer_utils.Environment(
         task=task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=True
     )

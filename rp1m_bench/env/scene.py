@@ -136,7 +136,19 @@ def _build_mjcf():
                 continue
             geom.conaffinity = 0
             geom.contype = 1
+    set_solver_options(task.root_entity.mjcf_model)
     return task
+
+
+def set_solver_options(mjcf_model) -> None:
+    """Sets the constraint solver's options on a piano MJCF (ours, and the stock reference's).
+
+    One solve for the whole scene, not one per island: mujoco 4 splits the constraint problem
+    into islands by default (robopianist's mujoco 2.3 had no islands), and here the 88 keys resting
+    on their joint limits are 88 islands beside the hands', whose bookkeeping costs more than it
+    saves. Off, the env's own physics costs 0.71x and the expert's cached rollout 0.85x (median per
+    song), F1 unchanged within the noise (benchmarks/results/physics_islands_pool50_amd.json)."""
+    mjcf_model.option.flag.island = "disable"
 
 
 def build_scene() -> Scene:
