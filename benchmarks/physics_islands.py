@@ -3,8 +3,8 @@
 Usage: .venv/bin/python benchmarks/physics_islands.py [--split train] [--subset 50] [--actor expert]
        [--workers 2] [--json benchmarks/results/physics_islands.json]
 
-mujoco 4.0.1 solves each island of the constraint problem on its own by default (robopianist's
-mujoco 2.3 had one solve); `mjDSBL_ISLAND` turns that off. The scene's 88 keys resting on their
+mujoco 4.0.1 solves each island of the constraint problem on its own by default (the default since
+mujoco 3.3.6, September 2025; robopianist asks for mujoco >= 3.1.1, which had one solve); `mjDSBL_ISLAND` turns that off. The scene's 88 keys resting on their
 joint limits are 88 islands beside the hands' one or two. Per song, in one worker process: the
 actor plays the song once to fill its precompute cache, then once per mode (the order alternating
 from song to song, so a drifting VM favours neither), and the do-nothing actor plays it once per
