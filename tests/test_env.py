@@ -1,6 +1,7 @@
 """Shapes, layout, seeding and interfaces of the RP1M environment."""
 
 import gymnasium
+import mujoco
 import numpy as np
 import pytest
 
@@ -29,6 +30,7 @@ def test_rp1m_shapes(env):
     names = env.scene.actuator_names
     assert len(names) == 38 and not any(n.endswith(("A_THJ5", "A_THJ1", "A_LFJ5")) for n in names)
     assert env.model.opt.timestep == 0.005
+    assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND, "one constraint solve (scene.set_solver_options)"
     assert env.scene.action_high[-1] == 1.0 and env.scene.action_low[-1] == 0.0
 
 
