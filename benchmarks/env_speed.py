@@ -75,7 +75,7 @@ def main() -> None:
     ours = PianoEnv(SONG, EnvConfig())
     actions = actions_for(ours, ours.song.n_steps)
     raw_model = ours.scene.model  # the very model our env steps
-    stock = stock_env(STOCK_PIECE)
+    stock = stock_env(STOCK_PIECE, our_solver=False)  # as robopianist runs it (mujoco's constraint islands on)
     stock_actions = actions[: stock.task._notes.__len__()]
     assert len(stock_actions) == len(actions), "ours and stock play the same song, the same steps"
     rates = {"raw": [], "ours": [], "ours (no OT)": [], "stock": []}

@@ -3,9 +3,9 @@
 Usage: .venv/bin/python benchmarks/physics_islands.py [--split train] [--subset 50] [--actor expert]
        [--workers 2] [--json benchmarks/results/physics_islands.json]
 
-mujoco 4.0.1 solves each island of the constraint problem on its own by default (the default since
-mujoco 3.3.6, September 2025; robopianist asks for mujoco >= 3.1.1, which had one solve); `mjDSBL_ISLAND` turns that off. The scene's 88 keys resting on their
-joint limits are 88 islands beside the hands' one or two. Per song, in one worker process: the
+mujoco 4.0.1 solves each island of the constraint problem on its own (the default since mujoco
+3.3.6; robopianist asks for mujoco >= 3.1.1); `mjDSBL_ISLAND` turns that off. The scene's keys
+resting on their joint limits make about 88 islands per step. Per song, in one worker process: the
 actor plays the song once to fill its precompute cache, then once per mode (the order alternating
 from song to song, so a drifting VM favours neither), and the do-nothing actor plays it once per
 mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds per
@@ -114,8 +114,8 @@ def main() -> None:
     args = p.parse_args()
 
     songs = split_songs(args.split, args.subset or None)[: args.limit or None]
-    settings = {"split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor, "workers": args.workers,
-                "mujoco": mujoco.__version__}
+    settings = {"split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor,
+                "workers": args.workers, "mujoco": mujoco.__version__, "cpu": provenance()["machine"]["cpu"]}
     out = Path(args.json)
     per_song = {}
     if out.exists():
@@ -127,7 +127,7 @@ def main() -> None:
     def write(complete: bool) -> None:
         ordered = {s: per_song[s] for s in songs if s in per_song}
         result = {"benchmark": "physics_islands", "settings": settings, **provenance(), "complete": complete,
-                  "summary": summarise(ordered) if ordered else None, "per_song": ordered}
+                  "summary": summarise(ordered) if ordered else None, "errors": errors, "per_song": ordered}
         text = json.dumps(result, indent=1) + "\n"
         write_file(out, lambda tmp: tmp.write_text(text))
 
@@ -142,6 +142,8 @@ def main() -> None:
                 write(False)
             advance()
     write(not errors and len(per_song) == len(songs))
+    if len(per_song) < 2:
+        raise SystemExit(f"{len(per_song)} song(s) played: too few to pair ({len(errors)} failed)")
     s = summarise({k: per_song[k] for k in songs if k in per_song})
     for mode in MODES:
         m = s[mode]

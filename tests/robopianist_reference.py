@@ -5,9 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 
-def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_fingering: bool = False):
+def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_fingering: bool = False,
+              our_solver: bool = True):
     """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper; with
-    `human_fingering`, its reward includes robopianist's own human-fingering term (the piece's labels)."""
+    `human_fingering`, its reward includes robopianist's own human-fingering term (the piece's labels).
+    With `our_solver` (default), it solves constraints as our scene does (`scene.set_solver_options`),
+    so that the two step to the same bits; off, it runs mujoco's defaults, as robopianist does."""
     from mujoco_utils import composer_utils
     from robopianist import music
     from robopianist.suite.tasks import piano_with_shadow_hands
@@ -28,7 +31,8 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_finger
     )
     for hand in (task.right_hand, task.left_hand):
         hand.observables.fingertip_positions.enabled = True
-    set_solver_options(task.root_entity.mjcf_model)  # the same solver options as ours (see scene)
+    if our_solver:
+        set_solver_options(task.root_entity.mjcf_model)
     env = composer_utils.Environment(
         task=task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=True
     )
