@@ -4,8 +4,8 @@ Usage: .venv/bin/python benchmarks/physics_islands.py [--split train] [--subset 
        [--workers 2] [--json benchmarks/results/physics_islands.json]
 
 mujoco 4.0.1 solves each island of the constraint problem on its own (the default since mujoco
-3.3.6; robopianist asks for mujoco >= 3.1.1); `mjDSBL_ISLAND` turns that off. The scene's keys
-resting on their joint limits make about 88 islands per step. Per song, in one worker process: the
+3.3.6; robopianist asks for mujoco >= 3.1.1); `mjDSBL_ISLAND` turns that off. Each of the scene's keys
+resting on its joint limit is an island of its own. Per song, in one worker process: the
 actor plays the song once to fill its precompute cache, then once per mode (the order alternating
 from song to song, so a drifting VM favours neither), and the do-nothing actor plays it once per
 mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds per
@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import mujoco
@@ -40,42 +39,34 @@ MODES = {"islands": 0, "no_islands": int(mujoco.mjtDisableBit.mjDSBL_ISLAND)}
 
 def play_song(song_id: str, index: int, actor_spec: str) -> dict:
     """Returns one song's rows: per mode the actor's F1, CPU-s per chunk, simulated steps per step,
-    and the do-nothing actor's CPU-s per chunk."""
-    from threadpoolctl import threadpool_limits
-
+    and the do-nothing actor's CPU-s per chunk (each pass `evaluate_song`, on this worker's env)."""
     from rp1m_bench.actors import make_actor
-    from rp1m_bench.evaluation.metrics import rollout_metrics
-    from rp1m_bench.music import load_song
-    from rp1m_bench.play import episode_seed, rollout, worker_env
+    from rp1m_bench.evaluation.evaluator import evaluate_song
+    from rp1m_bench.play import worker_env
 
-    env = worker_env()
-    song = load_song(song_id)
-    env.set_song(song)
-    seed = episode_seed(0, song_id)
+    model = worker_env().model  # the env evaluate_song plays on in this process
+    flags = model.opt.disableflags
     actor, none = make_actor(actor_spec), make_actor("none")
-    scale = 550 / song.n_steps
-    flags = env.model.opt.disableflags
-    out = {}
 
     def timed(who, mode):
-        env.model.opt.disableflags = (flags & ~MODES["no_islands"]) | MODES[mode]
-        start = time.process_time()
-        episode = rollout(env, who, seed)
-        cpu = time.process_time() - start
-        sims = getattr(who, "simulated_steps", 0) + song.n_steps - env.adopted_steps
-        return rollout_metrics(episode)["f1"], cpu * scale, sims / song.n_steps
+        model.opt.disableflags = (flags & ~MODES["no_islands"]) | MODES[mode]
+        result = evaluate_song(who, song_id)
+        if result.error:
+            raise RuntimeError(result.error)
+        scale = 550 / result.steps
+        return result.metrics["f1"], result.cpu_seconds * scale, result.simulated_steps / result.steps
 
+    out = {}
     try:
-        with threadpool_limits(limits=1):
-            timed(actor, "islands")  # fills the actor's precompute cache: every later pass is a cached rollout
-            order = list(MODES) if index % 2 == 0 else list(MODES)[::-1]
-            for mode in order:
-                f1, cpu, sims = timed(actor, mode)
-                out[mode] = {"f1": f1, "cpu_s_per_chunk": cpu, "sims_per_step": sims}
-            for mode in order:
-                out[mode]["env_only_cpu_s_per_chunk"] = timed(none, mode)[1]
+        timed(actor, "islands")  # fills the actor's precompute cache: every later pass is a cached rollout
+        order = list(MODES) if index % 2 == 0 else list(MODES)[::-1]
+        for mode in order:
+            f1, cpu, sims = timed(actor, mode)
+            out[mode] = {"f1": f1, "cpu_s_per_chunk": cpu, "sims_per_step": sims}
+        for mode in order:
+            out[mode]["env_only_cpu_s_per_chunk"] = timed(none, mode)[1]
     finally:
-        env.model.opt.disableflags = flags
+        model.opt.disableflags = flags
     return out
 
 
@@ -124,12 +115,15 @@ def main() -> None:
             per_song = old["per_song"]
     todo = {s: (s, i, args.actor) for i, s in enumerate(songs) if s not in per_song}
 
-    def write(complete: bool) -> None:
+    def write(complete: bool) -> dict | None:
+        """Writes the result so far; returns its summary."""
         ordered = {s: per_song[s] for s in songs if s in per_song}
+        summary = summarise(ordered) if ordered else None
         result = {"benchmark": "physics_islands", "settings": settings, **provenance(), "complete": complete,
-                  "summary": summarise(ordered) if ordered else None, "errors": errors, "per_song": ordered}
+                  "summary": summary, "errors": errors, "per_song": ordered}
         text = json.dumps(result, indent=1) + "\n"
         write_file(out, lambda tmp: tmp.write_text(text))
+        return summary
 
     errors = {}
     with progress_bar(True, "songs", len(todo)) as advance:
@@ -141,10 +135,9 @@ def main() -> None:
                 per_song[song] = row
                 write(False)
             advance()
-    write(not errors and len(per_song) == len(songs))
+    s = write(not errors and len(per_song) == len(songs))
     if len(per_song) < 2:
         raise SystemExit(f"{len(per_song)} song(s) played: too few to pair ({len(errors)} failed)")
-    s = summarise({k: per_song[k] for k in songs if k in per_song})
     for mode in MODES:
         m = s[mode]
         print(f"{mode:11s} F1 mean {m['mean_f1']:.4f} median {m['median_f1']:.4f} >=0.75 {m['share_f1_ge_0.75']:.1%}  "

@@ -144,8 +144,8 @@ def set_solver_options(mjcf_model) -> None:
     """Sets the constraint solver's options on a piano MJCF (ours, and the stock reference's).
 
     One solve for the whole scene, not one per island: mujoco splits the constraint problem into
-    islands by default since 3.3.6, and here the keys resting on their joint limits make about 88
-    islands per step, whose bookkeeping costs more than it saves. Off, the env alone costs 0.70x and
+    islands by default since 3.3.6, and here each key resting on its joint limit is an island of
+    its own, whose bookkeeping costs more than it saves. Off, the env alone costs 0.70x and
     the expert's cached rollout 0.86x (median per song, first 50 pool songs; 0.68x and 0.93x on the
     OOD songs), F1 unchanged within the noise (benchmarks/results/physics_islands_*_amd.json)."""
     mjcf_model.option.flag.island = "disable"
