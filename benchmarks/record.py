@@ -24,12 +24,17 @@ def provenance() -> dict:
             return None
 
     status = git("status", "--porcelain", "--untracked-files=no")
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() else platform.processor()
+    cpuinfo = {}  # the first processor's fields; the family and model tell CPU kinds of one name apart
+    if Path("/proc/cpuinfo").exists():
+        for line in Path("/proc/cpuinfo").read_text().split("\n\n")[0].splitlines():
+            key, _, value = line.partition(":")
+            cpuinfo[key.strip()] = value.strip()
+    cpu = cpuinfo.get("model name", platform.processor())
+    kind = {f"cpu_{k.split()[-1]}": int(cpuinfo[k]) for k in ("cpu family", "model") if cpuinfo.get(k, "").isdigit()}
     return {
         "commit": git("rev-parse", "HEAD"),
         "dirty": bool(status) if status is not None else None,
-        "machine": {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+        "machine": {"cpu": cpu, **kind, "cores": os.cpu_count(), "python": platform.python_version(),
                     "system": platform.platform()},
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
