@@ -11,7 +11,9 @@ the learning curve, acting as the config and `--set` say), then
 scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
 after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
 drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for the whole pool).
-Redraw a report's figure without running anything: `--plot-only`.
+Redraw a report's figure without running anything: `--plot-only`. `--partial` records, for each arm
+whose training has not reached `--steps` (a run in flight or stopped), its learning curve so far and
+the scores of its last checkpoint, marked `"complete": false`; the same command without it resumes.
 """
 
 from __future__ import annotations
@@ -74,6 +76,33 @@ def run_arm(arm: str, args) -> dict:
     }
 
 
+def partial_arm(arm: str, args) -> dict | None:
+    """Returns an arm's record from its run folder as it stands (None when nothing is trained yet):
+    the dataset (if collected), the learning curve and the last checkpoint's scores."""
+    from rp1m_bench.dataset import episodes_table
+    from rp1m_bench.evaluation import score_splits
+
+    expert, rollouts, dart, transpose = ARMS[arm]
+    root, out = args.runs / arm / "rp1m", args.runs / arm / f"{args.policy}-s{args.seed}"
+    if not (out / "checkpoint" / "policy.json").exists():
+        return None
+    step = json.loads((out / "checkpoint" / "policy.json").read_text())["step"]
+    history = [h for h in json.loads((out / "history.json").read_text()) if h["step"] <= step]
+    table = episodes_table(root)
+    scores = score_splits(out / "checkpoint", None, 0, args.workers)
+    return {
+        "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
+        "complete": False,
+        "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
+                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": None,
+                    "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
+        "train": {"steps": step, "batch_size": args.batch_size, "samples_per_second": None, "wall_s": None},
+        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in history if "eval_f1" in h],
+        "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
+        "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
+    }
+
+
 def plot(report: dict, path: Path) -> None:
     import matplotlib
 
@@ -116,6 +145,8 @@ def main() -> None:
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
     parser.add_argument("--plot-only", action="store_true", help="redraw --out's figure from its JSON")
+    parser.add_argument("--partial", action="store_true",
+                        help="record unfinished arms as they stand (curve so far, last checkpoint's scores)")
     args = parser.parse_args()
     report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
     if args.plot_only:
@@ -139,14 +170,21 @@ def main() -> None:
         done = report["arms"].get(arm)
         if done and done["train"]["steps"] == args.steps:
             continue
-        print(f"{arm}: collecting, training, scoring", flush=True)
-        report["arms"][arm] = run_arm(arm, args)
+        if args.partial:
+            row = partial_arm(arm, args)
+            if row is None:
+                continue
+            report["arms"][arm] = row
+        else:
+            print(f"{arm}: collecting, training, scoring", flush=True)
+            report["arms"][arm] = run_arm(arm, args)
         report.update(provenance())
         args.out.write_text(json.dumps(report, indent=1) + "\n")
         plot(report, args.out.with_suffix(".png"))
         row = report["arms"][arm]
         print(f"{arm}: ID {row['id_f1']:.3f}  OOD {row['ood_f1']:.3f}  "
-              f"(expert episodes F1 {row['dataset']['episode_f1_mean']:.3f})", flush=True)
+              f"(expert episodes F1 {row['dataset']['episode_f1_mean']:.3f})"
+              + (f", partial: {row['train']['steps']} of {args.steps} steps" if args.partial else ""), flush=True)
 
 
 if __name__ == "__main__":
