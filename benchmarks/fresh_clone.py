@@ -100,7 +100,7 @@ def main() -> None:
         **info,
         "commit": commit,
     }
-    write_file(out, json.dumps(result, indent=2) + "\n")
+    write_file(out, lambda tmp: tmp.write_text(json.dumps(result, indent=2) + "\n"))
     print(f"setup {setup_s / 60:.1f} min, make {args.target} {target_s / 60:.1f} min (rc {rc}) -> {out}")
     sys.exit(0 if setup_rc == 0 and rc == 0 else 1)
 
