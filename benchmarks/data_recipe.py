@@ -14,6 +14,8 @@ drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for th
 Redraw a report's figure without running anything: `--plot-only`. `--partial` records, for each arm
 whose training has not reached `--steps` (a run in flight or stopped), its learning curve so far and
 the scores of its last checkpoint, marked `"complete": false`; the same command without it resumes.
+Each write re-reads `--out` and replaces only its own arm, so a `--partial` beside a running
+command keeps the other's finished arms.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, expert_cpu_seconds, provenance  # noqa: E402
+
+from rp1m_bench.atomic import write_file
 
 # arm -> (expert spec, rollouts per song, DART noise, transposition limit in semitones)
 ARMS = {
@@ -77,17 +81,23 @@ def run_arm(arm: str, args) -> dict:
 
 
 def partial_arm(arm: str, args) -> dict | None:
-    """Returns an arm's record from its run folder as it stands (None when nothing is trained yet):
-    the dataset (if collected), the learning curve and the last checkpoint's scores."""
+    """Returns an arm's record from its run folder as it stands: the dataset, the learning curve up
+    to the last checkpoint (its training state's history, written with it) and that checkpoint's
+    scores; None when no checkpoint exists yet or training has reached `--steps` (then the full
+    command finishes the arm)."""
     from rp1m_bench.dataset import episodes_table
     from rp1m_bench.evaluation import score_splits
+    from rp1m_bench.train.loop import TRAINING_STATE_JSON
 
     expert, rollouts, dart, transpose = ARMS[arm]
     root, out = args.runs / arm / "rp1m", args.runs / arm / f"{args.policy}-s{args.seed}"
-    if not (out / "checkpoint" / "policy.json").exists():
+    state = out / "checkpoint" / TRAINING_STATE_JSON
+    if not state.exists():
         return None
-    step = json.loads((out / "checkpoint" / "policy.json").read_text())["step"]
-    history = [h for h in json.loads((out / "history.json").read_text()) if h["step"] <= step]
+    state = json.loads(state.read_text())
+    step, history = state["step"], state["history"]
+    if step >= args.steps:
+        return None
     table = episodes_table(root)
     scores = score_splits(out / "checkpoint", None, 0, args.workers)
     return {
@@ -123,8 +133,8 @@ def plot(report: dict, path: Path) -> None:
     x = range(len(names))
     bars.bar([i - 0.2 for i in x], [report["arms"][n]["id_f1"] for n in names], 0.4, label="in-distribution")
     bars.bar([i + 0.2 for i in x], [report["arms"][n]["ood_f1"] for n in names], 0.4, label="out-of-distribution")
-    bars.set_xticks(list(x), names, rotation=20, fontsize=8)
-    bars.set(ylabel="key-press F1", title=f"after {report['settings']['steps']} steps")
+    bars.set_xticks(list(x), [f"{n}\n{report['arms'][n]['train']['steps']} steps" for n in names], fontsize=8)
+    bars.set(ylabel="key-press F1", title="at the last checkpoint")
     bars.legend(frameon=False, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -168,7 +178,7 @@ def main() -> None:
                           "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
     for arm in args.arms:
         done = report["arms"].get(arm)
-        if done and done["train"]["steps"] == args.steps:
+        if done and done["train"]["steps"] == args.steps and done.get("complete", True):
             continue
         if args.partial:
             row = partial_arm(arm, args)
@@ -178,8 +188,11 @@ def main() -> None:
         else:
             print(f"{arm}: collecting, training, scoring", flush=True)
             report["arms"][arm] = run_arm(arm, args)
+        if args.out.exists():  # another command may have finished an arm meanwhile: keep it
+            on_disk = json.loads(args.out.read_text())["arms"]
+            report["arms"] = {**on_disk, arm: report["arms"][arm]}
         report.update(provenance())
-        args.out.write_text(json.dumps(report, indent=1) + "\n")
+        write_file(args.out, lambda tmp: tmp.write_text(json.dumps(report, indent=1) + "\n"))
         plot(report, args.out.with_suffix(".png"))
         row = report["arms"][arm]
         print(f"{arm}: ID {row['id_f1']:.3f}  OOD {row['ood_f1']:.3f}  "
