@@ -6,7 +6,9 @@ installing everything), then `make test` (or `make demo`), timed apart, on a clo
 The clone is of the committed HEAD (uncommitted changes are not in it). The output streams to the
 console as it comes; the result records both phases' wall time, pytest's summary (passed, failed,
 deselected, its own duration), the exit codes, and the load average sampled every 10 s during the
-run (about 2 on the 2 cores is this run alone; more means something else shared them).
+run (this run alone keeps about as many cores busy as the machine has; more means something else
+shared them). `commit` and `dirty` are the clone's (a clone of HEAD is clean); `script_tree_dirty`
+says whether the working tree this script ran from had uncommitted changes.
 """
 
 from __future__ import annotations
@@ -66,7 +68,7 @@ def main() -> None:
     args = parser.parse_args()
     out = args.out or REPO / f"benchmarks/results/fresh_clone_{args.target}.json"
     info = provenance()
-    cache = Path.home() / ".cache/pip"  # pip's default cache: a warm one makes the setup faster
+    cache = Path(os.environ.get("PIP_CACHE_DIR") or Path.home() / ".cache/pip")  # a warm one: a faster setup
     pip_cache_mb = round(sum(f.stat().st_size for f in cache.rglob("*") if f.is_file()) / 2**20, 1)
     loads, stop = [], threading.Event()
 
@@ -98,7 +100,7 @@ def main() -> None:
                          "during_max": max(loads, default=None)},
         "log": str(log_path.relative_to(REPO)) if log_path.is_relative_to(REPO) else str(log_path),
         **info,
-        "commit": commit,
+        "commit": commit, "dirty": False, "script_tree_dirty": info["dirty"],
     }
     write_file(out, lambda tmp: tmp.write_text(json.dumps(result, indent=2) + "\n"))
     print(f"setup {setup_s / 60:.1f} min, make {args.target} {target_s / 60:.1f} min (rc {rc}) -> {out}")
