@@ -43,9 +43,31 @@ ARMS = {
 }
 
 
-def run_arm(arm: str, args) -> dict:
-    from rp1m_bench.dataset import collect, episodes_table
+def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, collect_s: float | None) -> dict:
+    """Returns an arm's record: its dataset, `train`, the learning curve in `history` and the
+    checkpoint's scores on both splits."""
+    from rp1m_bench.dataset import episodes_table
     from rp1m_bench.evaluation import score_splits
+
+    expert, rollouts, dart, transpose = ARMS[arm]
+    root = args.runs / arm / "rp1m"
+    table = episodes_table(root)
+    scores = score_splits(checkpoint, None, 0, args.workers)
+    return {
+        "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
+        "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
+                    "episode_f1_mean": float(table["f1"].mean()),
+                    "collect_wall_s": None if collect_s is None else round(collect_s, 1),
+                    "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
+        "train": {"batch_size": args.batch_size, **train},
+        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in history if "eval_f1" in h],
+        "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
+        "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
+    }
+
+
+def run_arm(arm: str, args) -> dict:
+    from rp1m_bench.dataset import collect
     from rp1m_bench.music.splits import split_songs
     from rp1m_bench.train import TrainSettings, train
 
@@ -57,60 +79,32 @@ def run_arm(arm: str, args) -> dict:
     if collected.errors:
         raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
     collect_s = time.perf_counter() - started
-    table = episodes_table(root)
-    expert_cpu_s = expert_cpu_seconds(root)
     started = time.perf_counter()
     run = train(TrainSettings(policy=args.policy, songs=args.songs, steps=args.steps, seed=args.seed, root=root,
                               out=args.runs / arm / f"{args.policy}-s{args.seed}", eval_every=args.eval_every,
                               eval_songs=12, eval_workers=args.workers, wandb_mode="disabled", progress=False,
                               overrides=args.overrides))
     train_s = time.perf_counter() - started
-    scores = score_splits(run.out / "checkpoint", None, 0, args.workers)
-    return {
-        "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
-        "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
-                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": round(collect_s, 1),
-                    "expert_cpu_s": round(expert_cpu_s, 1)},
-        "train": {"steps": run.step, "batch_size": args.batch_size,
-                  "samples_per_second": round(run.samples_per_second, 1),
-                  "wall_s": round(train_s, 1)},
-        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in run.history if "eval_f1" in h],
-        "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
-        "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
-    }
+    return arm_record(arm, args, run.out / "checkpoint", run.history,
+                      {"steps": run.step, "samples_per_second": round(run.samples_per_second, 1),
+                       "wall_s": round(train_s, 1)}, collect_s)
 
 
 def partial_arm(arm: str, args) -> dict | None:
-    """Returns an arm's record from its run folder as it stands: the dataset, the learning curve up
-    to the last checkpoint (its training state's history, written with it) and that checkpoint's
-    scores; None when no checkpoint exists yet or training has reached `--steps` (then the full
-    command finishes the arm)."""
-    from rp1m_bench.dataset import episodes_table
-    from rp1m_bench.evaluation import score_splits
+    """Returns an arm's record from its run folder as it stands: the learning curve up to the last
+    checkpoint (its training state's history, written with it) and that checkpoint's scores; None
+    when no checkpoint exists yet or training has reached `--steps` (then the full command finishes
+    the arm)."""
     from rp1m_bench.train.loop import TRAINING_STATE_JSON
 
-    expert, rollouts, dart, transpose = ARMS[arm]
-    root, out = args.runs / arm / "rp1m", args.runs / arm / f"{args.policy}-s{args.seed}"
-    state = out / "checkpoint" / TRAINING_STATE_JSON
-    if not state.exists():
+    checkpoint = args.runs / arm / f"{args.policy}-s{args.seed}" / "checkpoint"
+    if not (checkpoint / TRAINING_STATE_JSON).exists():
         return None
-    state = json.loads(state.read_text())
-    step, history = state["step"], state["history"]
-    if step >= args.steps:
+    state = json.loads((checkpoint / TRAINING_STATE_JSON).read_text())
+    if state["step"] >= args.steps:
         return None
-    table = episodes_table(root)
-    scores = score_splits(out / "checkpoint", None, 0, args.workers)
-    return {
-        "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
-        "complete": False,
-        "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
-                    "episode_f1_mean": float(table["f1"].mean()), "collect_wall_s": None,
-                    "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
-        "train": {"steps": step, "batch_size": args.batch_size, "samples_per_second": None, "wall_s": None},
-        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in history if "eval_f1" in h],
-        "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
-        "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
-    }
+    train = {"steps": state["step"], "samples_per_second": None, "wall_s": None}
+    return {**arm_record(arm, args, checkpoint, state["history"], train, None), "complete": False}
 
 
 def plot(report: dict, path: Path) -> None:
