@@ -61,9 +61,9 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
                     "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
         "train": {"batch_size": args.batch_size, **train},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in history if "eval_f1" in h],
-        # the training loss as logged (mean over the log interval) at each evaluation: how well the labels are fitted
+        # the training loss as logged (mean over the log interval) at each evaluation's step: how well the labels fit
         "loss_by_step": [{"step": h["step"], "loss": h["loss"]} for h in history
-                         if "loss" in h and args.eval_every and h["step"] % args.eval_every == 0],
+                         if "loss" in h and h["step"] in {e["step"] for e in history if "eval_f1" in e}],
         "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
         "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
     }
