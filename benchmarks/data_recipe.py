@@ -53,6 +53,8 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
     root = args.runs / arm / "rp1m"
     table = episodes_table(root)
     scores = score_splits(checkpoint, None, 0, args.workers)
+    evals = [h for h in history if "eval_f1" in h]
+    eval_steps = {h["step"] for h in evals}
     return {
         "arm": arm, "expert": expert, "rollouts_per_song": rollouts, "dart_noise": dart, "transpose": transpose,
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
@@ -60,10 +62,10 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
                     "collect_wall_s": None if collect_s is None else round(collect_s, 1),
                     "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
         "train": {"batch_size": args.batch_size, **train},
-        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in history if "eval_f1" in h],
+        "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in evals],
         # the training loss as logged (mean over the log interval) at each evaluation's step: how well the labels fit
         "loss_by_step": [{"step": h["step"], "loss": h["loss"]} for h in history
-                         if "loss" in h and h["step"] in {e["step"] for e in history if "eval_f1" in e}],
+                         if "loss" in h and h["step"] in eval_steps],
         "id_f1": scores["in_distribution"]["f1"], "ood_f1": scores["out_of_distribution"]["f1"],
         "id_onset_f1": scores["in_distribution"]["onset_f1"], "ood_onset_f1": scores["out_of_distribution"]["onset_f1"],
     }
