@@ -31,6 +31,7 @@ def test_rp1m_shapes(env):
     assert len(names) == 38 and not any(n.endswith(("A_THJ5", "A_THJ1", "A_LFJ5")) for n in names)
     assert env.model.opt.timestep == 0.005
     assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND, "one constraint solve (scene.set_solver_options)"
+    assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR, "no sensors: nothing reads them"
     assert env.scene.action_high[-1] == 1.0 and env.scene.action_low[-1] == 0.0
 
 

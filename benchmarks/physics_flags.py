@@ -1,19 +1,25 @@
-"""MuJoCo's island decomposition of the constraint solve, on and off, side by side per song.
+"""A MuJoCo disable flag of the scene, on and off, side by side per song.
 
-Usage: .venv/bin/python benchmarks/physics_islands.py [--split train] [--subset 50] [--actor expert]
-       [--workers 2] [--json benchmarks/results/physics_islands.json]
+Usage: .venv/bin/python benchmarks/physics_flags.py [--flag island|sensor] [--split train] [--subset 50]
+       [--actor expert] [--workers 2] [--json benchmarks/results/physics_<flag>.json]
 
-mujoco 4.0.1 solves each island of the constraint problem on its own (the default since mujoco
-3.3.6; robopianist asks for mujoco >= 3.1.1); `mjDSBL_ISLAND` turns that off. Each of the scene's keys
-resting on its joint limit is an island of its own. Per song, in one worker process: the
-actor plays the song once to fill its precompute cache, then once per mode (the order alternating
-from song to song, so a drifting VM favours neither), and the do-nothing actor plays it once per
-mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds per
-550-step chunk, simulated control steps per step; paired per song: the F1 difference, its
-standard error, the median CPU ratio. The two modes are not the same bits: a rollout diverges
-chaotically from the first differing step, so per-song F1 differences are noise around the
-mean difference, which is what the numbers say. Written after every song; a rerun with the same
-settings keeps the songs done.
+The scene sets two of `mjtDisableBit` (`scene.set_solver_options`, `scene._build_mjcf`):
+- island: mujoco 4.0.1 solves each island of the constraint problem on its own (the default since
+  mujoco 3.3.6; robopianist asks for mujoco >= 3.1.1); each of the scene's keys resting on its joint
+  limit is an island of its own. Off and on are not the same bits.
+- sensor: the hands' sensors (joint torques, actuator velocities and forces, touch), which nothing
+  reads; they do not feed back into the dynamics, so off and on must be the same bits (the summary
+  counts the songs with identical F1).
+Modes "<flag>" (computed, the flag clear) and "no_<flag>" (the flag set). Per song, in one worker
+process: the actor plays the song once to fill its precompute cache, then once per mode (the order
+alternating from song to song, so a drifting VM favours neither), and the do-nothing actor plays it
+once per mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds
+per 550-step chunk, simulated control steps per step; paired per song: the F1 difference, its
+standard error, the median CPU ratio. Where the modes are not the same bits, a rollout diverges
+chaotically from the first differing step, so per-song F1 differences are noise around the mean
+difference, which is what the numbers say. Written after every song; a rerun with the same settings
+keeps the songs done. (The island records, physics_islands_*.json, were written by this script when
+it was physics_islands.py and knew that flag only.)
 """
 
 from __future__ import annotations
@@ -34,10 +40,15 @@ from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
 from rp1m_bench.progress import progress_bar
 
-MODES = {"islands": 0, "no_islands": int(mujoco.mjtDisableBit.mjDSBL_ISLAND)}
+FLAGS = {"island": mujoco.mjtDisableBit.mjDSBL_ISLAND, "sensor": mujoco.mjtDisableBit.mjDSBL_SENSOR}
 
 
-def play_song(song_id: str, index: int, actor_spec: str) -> dict:
+def modes(flag: str) -> dict[str, int]:
+    """The two modes' disable bits: the flag clear ("island"), the flag set ("no_island")."""
+    return {flag: 0, f"no_{flag}": int(FLAGS[flag])}
+
+
+def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
     """Returns one song's rows: per mode the actor's F1, CPU-s per chunk, simulated steps per step,
     and the do-nothing actor's CPU-s per chunk (each pass `evaluate_song`, on this worker's env)."""
     from rp1m_bench.actors import make_actor
@@ -47,9 +58,10 @@ def play_song(song_id: str, index: int, actor_spec: str) -> dict:
     model = worker_env().model  # the env evaluate_song plays on in this process
     flags = model.opt.disableflags
     actor, none = make_actor(actor_spec), make_actor("none")
+    bits = modes(flag)
 
     def timed(who, mode):
-        model.opt.disableflags = (flags & ~MODES["no_islands"]) | MODES[mode]
+        model.opt.disableflags = (flags & ~bits[f"no_{flag}"]) | bits[mode]
         result = evaluate_song(who, song_id)
         if result.error:
             raise RuntimeError(result.error)
@@ -58,8 +70,8 @@ def play_song(song_id: str, index: int, actor_spec: str) -> dict:
 
     out = {}
     try:
-        timed(actor, "islands")  # fills the actor's precompute cache: every later pass is a cached rollout
-        order = list(MODES) if index % 2 == 0 else list(MODES)[::-1]
+        timed(actor, flag)  # fills the actor's precompute cache: every later pass is a cached rollout
+        order = list(bits) if index % 2 == 0 else list(bits)[::-1]
         for mode in order:
             f1, cpu, sims = timed(actor, mode)
             out[mode] = {"f1": f1, "cpu_s_per_chunk": cpu, "sims_per_step": sims}
@@ -70,17 +82,18 @@ def play_song(song_id: str, index: int, actor_spec: str) -> dict:
     return out
 
 
-def summarise(per_song: dict) -> dict:
+def summarise(per_song: dict, flag: str) -> dict:
     rows = list(per_song.values())
     summary = {}
-    for mode in MODES:
+    on, off = modes(flag)
+    for mode in (on, off):
         summary[mode] = {k: float(np.median([r[mode][k] for r in rows]))
                          for k in ("cpu_s_per_chunk", "env_only_cpu_s_per_chunk", "sims_per_step")}
         summary[mode]["mean_f1"] = float(np.mean([r[mode]["f1"] for r in rows]))
         summary[mode]["median_f1"] = float(np.median([r[mode]["f1"] for r in rows]))
         summary[mode]["share_f1_ge_0.75"] = float(np.mean([r[mode]["f1"] >= 0.75 for r in rows]))
-    diff = np.array([r["no_islands"]["f1"] - r["islands"]["f1"] for r in rows])
-    ratio = lambda key: float(np.median([r["no_islands"][key] / r["islands"][key] for r in rows]))  # noqa: E731
+    diff = np.array([r[off]["f1"] - r[on]["f1"] for r in rows])
+    ratio = lambda key: float(np.median([r[off][key] / r[on][key] for r in rows]))  # noqa: E731
     summary["paired"] = {
         "songs": len(rows),
         "f1_diff_mean": float(diff.mean()),
@@ -96,30 +109,31 @@ def summarise(per_song: dict) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--flag", choices=sorted(FLAGS), default="island", help="the mjtDisableBit compared")
     p.add_argument("--split", default="train")
     p.add_argument("--subset", type=int, default=50, help="a nested pool subset (12, 25, 50, 100, 150; 0: the whole split)")
     p.add_argument("--limit", type=int, default=0, help="only the first N of those songs (0: all)")
     p.add_argument("--actor", default="expert:cache=memory", help="actor spec (the expert's precompute cache in memory)")
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--json", default=str(REPO / "benchmarks/results/physics_islands.json"))
+    p.add_argument("--json", help="default: benchmarks/results/physics_<flag>.json")
     args = p.parse_args()
 
     songs = split_songs(args.split, args.subset or None)[: args.limit or None]
-    settings = {"split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor,
+    settings = {"flag": args.flag, "split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor,
                 "workers": args.workers, "mujoco": mujoco.__version__, "cpu": provenance()["machine"]["cpu"]}
-    out = Path(args.json)
+    out = Path(args.json or REPO / f"benchmarks/results/physics_{args.flag}.json")
     per_song = {}
     if out.exists():
         old = json.loads(out.read_text())
         if old.get("settings") == settings:
             per_song = old["per_song"]
-    todo = {s: (s, i, args.actor) for i, s in enumerate(songs) if s not in per_song}
+    todo = {s: (s, i, args.actor, args.flag) for i, s in enumerate(songs) if s not in per_song}
 
     def write(complete: bool) -> dict | None:
         """Writes the result so far; returns its summary."""
         ordered = {s: per_song[s] for s in songs if s in per_song}
-        summary = summarise(ordered) if ordered else None
-        result = {"benchmark": "physics_islands", "settings": settings, **provenance(), "complete": complete,
+        summary = summarise(ordered, args.flag) if ordered else None
+        result = {"benchmark": "physics_flags", "settings": settings, **provenance(), "complete": complete,
                   "summary": summary, "errors": errors, "per_song": ordered}
         text = json.dumps(result, indent=1) + "\n"
         write_file(out, lambda tmp: tmp.write_text(text))
@@ -138,13 +152,13 @@ def main() -> None:
     s = write(not errors and len(per_song) == len(songs))
     if len(per_song) < 2:
         raise SystemExit(f"{len(per_song)} song(s) played: too few to pair ({len(errors)} failed)")
-    for mode in MODES:
+    for mode in modes(args.flag):
         m = s[mode]
         print(f"{mode:11s} F1 mean {m['mean_f1']:.4f} median {m['median_f1']:.4f} >=0.75 {m['share_f1_ge_0.75']:.1%}  "
               f"CPU-s/chunk {m['cpu_s_per_chunk']:.2f} (env only {m['env_only_cpu_s_per_chunk']:.2f})  "
               f"sims/step {m['sims_per_step']:.2f}")
     pr = s["paired"]
-    print(f"no_islands - islands: F1 {pr['f1_diff_mean']:+.4f} +- {pr['f1_diff_se']:.4f} "
+    print(f"no_{args.flag} - {args.flag}: F1 {pr['f1_diff_mean']:+.4f} +- {pr['f1_diff_se']:.4f} "
           f"(higher {pr['songs_higher']}, lower {pr['songs_lower']}, identical {pr['songs_identical']}); "
           f"CPU x{pr['median_cpu_ratio']:.3f}, env only x{pr['median_env_only_cpu_ratio']:.3f}")
 
