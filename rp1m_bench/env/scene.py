@@ -138,9 +138,9 @@ def _build_mjcf():
             geom.contype = 1
     set_solver_options(task.root_entity.mjcf_model)
     # Nothing here reads sensordata; the hands' 132 sensors (46 joint torques need the
-    # post-constraint RNE) cost ~9% of a step and do not feed back into the dynamics: off, every
-    # rollout is the same bits (the stock-task parity test keeps its sensors on), for 0.9x the
-    # CPU (benchmarks/results/physics_sensor_*.json).
+    # post-constraint RNE) do not feed back into the dynamics: off, every rollout is the same bits
+    # (the stock-task parity test keeps its sensors on) for 0.92x the env's CPU and 0.96x the
+    # expert's (median per song, first 50 pool songs; benchmarks/results/physics_sensor_pool50.json).
     task.root_entity.mjcf_model.option.flag.sensor = "disable"
     return task
 
