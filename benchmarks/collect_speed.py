@@ -1,13 +1,14 @@
 """Wall-clock time of `rp1m-bench collect` on this machine, with the dataset's episode F1.
 
 Usage: .venv/bin/python benchmarks/collect_speed.py [--songs 150] [--rollouts 1] [--workers 2]
-       [--expert SPEC] [--root DIR] [--json benchmarks/results/collect_speed.json]
+       [--expert SPEC] [--dart-noise 0.05] [--root DIR] [--json benchmarks/results/collect_speed.json]
 Collects into a fresh folder (removed afterwards unless --root is given) with the expert's
 precompute cache empty, so that the time is what a user regenerating the dataset waits. The
 JSON keeps the settings, the code commit, the machine, and per song the shard's CPU-seconds.
-`--partial SHARDS_DIR --started ISO_TIME` reports a run that was stopped before the end: the
-songs finished by then (the shards' own marks and modification times), their rate, and the
-time the whole request would take at that rate (the merge not included).
+`--partial SHARDS_DIR --started ISO_TIME` reports another run's shards (one stopped before the end,
+or one `collect` made for something else, as `data_recipe.py` does): the songs finished (the
+shards' own marks and modification times), their rate, and the time the whole request would take
+at that rate (the merge not included).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ def main() -> None:
     parser.add_argument("--rollouts", type=int, default=1)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--expert", default=None, help="expert spec (default: collect's own)")
+    parser.add_argument("--dart-noise", type=float, default=0.0, help="collect's DART noise (0: none)")
     parser.add_argument("--root", default=None, help="keep the dataset here (default: a temporary folder)")
     parser.add_argument("--json", default=None)
     parser.add_argument("--partial", default=None, help="a stopped run's <root>.shards folder")
@@ -49,14 +51,16 @@ def main() -> None:
     root = Path(args.root) if args.root else scratch / "rp1m"
     os.environ["RP1M_EXPERT_CACHE"] = tempfile.mkdtemp(prefix="rp1m-expert-cache-")  # start cold
     start = time.perf_counter()
-    result = collect(songs, rollouts=args.rollouts, expert=expert, root=root, workers=args.workers)
+    result = collect(songs, rollouts=args.rollouts, expert=expert, root=root, workers=args.workers,
+                     dart_noise=args.dart_noise)
     wall = time.perf_counter() - start
     summary = json.loads((root / "meta" / "rp1m_songs.json").read_text())
     shards = sorted(root.with_name(root.name + ".shards").glob("*/rp1m_shard.json"))
     cpu = {m["song"]: m["cpu_seconds"] for m in (json.loads(p.read_text()) for p in shards)}
     f1 = np.array([s["f1_mean"] for s in summary.values()])
     out = {
-        "settings": {"songs": len(songs), "rollouts": args.rollouts, "workers": args.workers, "expert": expert},
+        "settings": {"songs": len(songs), "rollouts": args.rollouts, "workers": args.workers, "expert": expert,
+                     "dart_noise": args.dart_noise},
         **provenance(),
         "wall_seconds": round(wall, 1), "wall_minutes": round(wall / 60, 2),
         "episodes": result.episodes, "frames": result.frames, "errors": result.errors,
@@ -89,8 +93,8 @@ def report_partial(args) -> None:
     f1 = np.array([e["f1"] for m in done for e in m["episodes"]])
     out = {
         "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers,
-                     "expert": args.expert or DEFAULT_EXPERT},
-        **provenance(), "stopped_early": True,
+                     "expert": args.expert or DEFAULT_EXPERT, "dart_noise": args.dart_noise},
+        **provenance(), "stopped_early": len(done) < total,
         "songs_finished": len(done), "minutes_to_last_finished": round(minutes, 2),
         "songs_per_minute": round(len(done) / minutes, 3) if minutes > 0 else None,
         "projected_minutes_for_all_songs_without_merge": round(total * minutes / len(done), 1) if done else None,
