@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--dart-noise", type=float, default=0.0, help="collect's DART noise (0: none)")
     parser.add_argument("--root", default=None, help="keep the dataset here (default: a temporary folder)")
     parser.add_argument("--json", default=None)
-    parser.add_argument("--partial", default=None, help="a stopped run's <root>.shards folder")
+    parser.add_argument("--partial", default=None, help="another run's <root>.shards folder (stopped or finished)")
     parser.add_argument("--started", default=None, help="when that run started (ISO time, UTC)")
     args = parser.parse_args()
     if args.partial:
