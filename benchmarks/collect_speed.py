@@ -100,6 +100,8 @@ def report_partial(args) -> None:
         "projected_minutes_for_all_songs_without_merge": round(total * minutes / len(done), 1) if done else None,
         "episodes": len(f1), "episode_f1_mean": float(f1.mean()) if len(f1) else None,
         "shard_cpu_seconds_median": float(np.median([m["cpu_seconds"] for m in done])) if done else None,
+        "shard_cpu_seconds_total": round(sum(m["cpu_seconds"] for m in done), 1),
+        "cpu_seconds_per_episode": round(sum(m["cpu_seconds"] for m in done) / len(f1), 2) if len(f1) else None,
         "shard_cpu_seconds": {m["song"]: m["cpu_seconds"] for m in done},
     }
     print(f"{len(done)} of {total} songs x {args.rollouts} in {minutes:.1f} min: "

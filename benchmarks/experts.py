@@ -16,8 +16,8 @@ cached. The earlier expert is `expert:search=every,cache=off`:
     benchmarks/experts.py --split train --actors before=expert:search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
 
-`--compare FILE --reference LABEL` compares every actor of an earlier --json result with another
-of its actors than the first, song by song, and adds the comparison to the file
+`--compare FILE --reference LABEL` compares every actor of an earlier --json result (of an unfinished
+one, the actors it finished) with another of its actors than the first, song by song, and adds the comparison to the file
 (`paired_with_<LABEL>`); `--reference OTHER.json:LABEL` takes the reference from another run (pair
 across runs only where an actor both ran scored the same on every song, as the README says).
 
@@ -145,10 +145,11 @@ def print_comparisons(comparisons: dict, reference: str) -> None:
 
 
 def compare(path: Path, reference: str | None) -> None:
-    """Adds `paired_with_<reference>` (every other actor against it) to a finished --json result."""
+    """Adds `paired_with_<reference>` (every other actor against it) to a --json result; of an unfinished
+    run, the actors it finished (its resume rewrites the file without the comparison)."""
     data = json.loads(path.read_text())
     if data.get("complete") is False:
-        raise SystemExit(f"{path}: an unfinished run; finish it first")
+        print(f"{path}: an unfinished run; comparing the actors it finished: {', '.join(data['songs'])}")
     results = {label: [SongResult.from_json(r) for r in rows] for label, rows in data["songs"].items()}
     reference = reference or next(iter(results))
     source, label = (reference.rsplit(":", 1) if ".json:" in reference else (None, reference))
