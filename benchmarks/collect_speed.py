@@ -91,6 +91,7 @@ def report_partial(args) -> None:
     minutes = (last - started) / 60
     total = len(resolve_songs([args.songs]))
     f1 = np.array([e["f1"] for m in done for e in m["episodes"]])
+    cpu_total = sum(m["cpu_seconds"] for m in done)
     out = {
         "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers,
                      "expert": args.expert or DEFAULT_EXPERT, "dart_noise": args.dart_noise},
@@ -100,8 +101,8 @@ def report_partial(args) -> None:
         "projected_minutes_for_all_songs_without_merge": round(total * minutes / len(done), 1) if done else None,
         "episodes": len(f1), "episode_f1_mean": float(f1.mean()) if len(f1) else None,
         "shard_cpu_seconds_median": float(np.median([m["cpu_seconds"] for m in done])) if done else None,
-        "shard_cpu_seconds_total": round(sum(m["cpu_seconds"] for m in done), 1),
-        "cpu_seconds_per_episode": round(sum(m["cpu_seconds"] for m in done) / len(f1), 2) if len(f1) else None,
+        "shard_cpu_seconds_total": round(cpu_total, 1),
+        "cpu_seconds_per_episode": round(cpu_total / len(f1), 2) if len(f1) else None,
         "shard_cpu_seconds": {m["song"]: m["cpu_seconds"] for m in done},
     }
     print(f"{len(done)} of {total} songs x {args.rollouts} in {minutes:.1f} min: "
