@@ -1,6 +1,6 @@
-"""A MuJoCo disable flag of the scene, on and off, side by side per song.
+"""A MuJoCo flag of the scene, on and off, side by side per song.
 
-Usage: .venv/bin/python benchmarks/physics_flags.py [--flag island|sensor] [--split train] [--subset 50]
+Usage: .venv/bin/python benchmarks/physics_flags.py [--flag island|sensor|sleep] [--split train] [--subset 50]
        [--actor expert] [--workers 2] [--json benchmarks/results/physics_<flag>.json]
 
 The scene sets two of `mjtDisableBit` (`scene.set_solver_options`, `scene._build_mjcf`):
@@ -10,7 +10,12 @@ The scene sets two of `mjtDisableBit` (`scene.set_solver_options`, `scene._build
 - sensor: the hands' sensors (joint torques, actuator velocities and forces, touch), which nothing
   reads; they do not feed back into the dynamics, so off and on must be the same bits (the summary
   counts the songs with identical F1).
-Modes "<flag>" (computed, the flag clear) and "no_<flag>" (the flag set). Per song, in one worker
+And one `mjtEnableBit` the scene leaves off:
+- sleep: mujoco 4's sleeping islands: a tree whose velocities stay below `opt.sleep_tolerance` is
+  frozen until something awake touches it (the keys may sleep; actuated trees, the hands, never
+  do). It needs islands, so its mode also clears the island bit. Not the same bits.
+Modes "<flag>" (computed: a disable flag clear; sleep on) and "no_<flag>" (a disable flag set; for
+sleep, the scene's own physics). Per song, in one worker
 process: the actor plays the song once to fill its precompute cache, then once per mode (the order
 alternating from song to song, so a drifting VM favours neither), and the do-nothing actor plays it
 once per mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds
@@ -40,12 +45,23 @@ from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
 from rp1m_bench.progress import progress_bar
 
-FLAGS = {"island": mujoco.mjtDisableBit.mjDSBL_ISLAND, "sensor": mujoco.mjtDisableBit.mjDSBL_SENSOR}
+ISLAND = int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+DISABLE = {"island": ISLAND, "sensor": int(mujoco.mjtDisableBit.mjDSBL_SENSOR)}
+ENABLE = {"sleep": int(mujoco.mjtEnableBit.mjENBL_SLEEP)}
+FLAGS = (*DISABLE, *ENABLE)
 
 
-def modes(flag: str) -> dict[str, int]:
-    """The two modes' disable bits: the flag clear ("island"), the flag set ("no_island")."""
-    return {flag: 0, f"no_{flag}": int(FLAGS[flag])}
+def modes(flag: str) -> tuple[str, str]:
+    return flag, f"no_{flag}"
+
+
+def mode_flags(flag: str, disable: int, enable: int) -> dict[str, tuple[int, int]]:
+    """Each mode's (opt.disableflags, opt.enableflags), from the scene's own."""
+    if flag in DISABLE:
+        bit = DISABLE[flag]
+        return {flag: (disable & ~bit, enable), f"no_{flag}": (disable | bit, enable)}
+    bit = ENABLE[flag]  # mujoco sleeps islands: the island bit cleared with it
+    return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable, enable & ~bit)}
 
 
 def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
@@ -56,12 +72,12 @@ def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
     from rp1m_bench.play import worker_env
 
     model = worker_env().model  # the env evaluate_song plays on in this process
-    flags = model.opt.disableflags
+    flags = model.opt.disableflags, model.opt.enableflags
     actor, none = make_actor(actor_spec), make_actor("none")
-    bits = modes(flag)
+    bits = mode_flags(flag, *flags)
 
     def timed(who, mode):
-        model.opt.disableflags = (flags & ~bits[f"no_{flag}"]) | bits[mode]
+        model.opt.disableflags, model.opt.enableflags = bits[mode]
         result = evaluate_song(who, song_id)
         if result.error:
             raise RuntimeError(result.error)
@@ -78,7 +94,7 @@ def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
         for mode in order:
             out[mode]["env_only_cpu_s_per_chunk"] = timed(none, mode)[1]
     finally:
-        model.opt.disableflags = flags
+        model.opt.disableflags, model.opt.enableflags = flags
     return out
 
 
@@ -109,7 +125,7 @@ def summarise(per_song: dict, flag: str) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--flag", choices=sorted(FLAGS), default="island", help="the mjtDisableBit compared")
+    p.add_argument("--flag", choices=sorted(FLAGS), default="island", help="the flag compared")
     p.add_argument("--split", default="train")
     p.add_argument("--subset", type=int, default=50, help="a nested pool subset (12, 25, 50, 100, 150; 0: the whole split)")
     p.add_argument("--limit", type=int, default=0, help="only the first N of those songs (0: all)")
