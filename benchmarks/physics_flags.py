@@ -64,7 +64,7 @@ def mode_flags(flag: str, disable: int, enable: int) -> dict[str, tuple[int, int
     return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable, enable & ~bit)}
 
 
-def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
+def play_song(song_id: str, index: int, actor_spec: str, flag: str, sleep_tolerance: float | None = None) -> dict:
     """Returns one song's rows: per mode the actor's F1, CPU-s per chunk, simulated steps per step,
     and the do-nothing actor's CPU-s per chunk (each pass `evaluate_song`, on this worker's env)."""
     from rp1m_bench.actors import make_actor
@@ -73,11 +73,13 @@ def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
 
     model = worker_env().model  # the env evaluate_song plays on in this process
     flags = model.opt.disableflags, model.opt.enableflags
+    tolerance = model.opt.sleep_tolerance
     actor, none = make_actor(actor_spec), make_actor("none")
     bits = mode_flags(flag, *flags)
 
     def timed(who, mode):
         model.opt.disableflags, model.opt.enableflags = bits[mode]
+        model.opt.sleep_tolerance = sleep_tolerance if sleep_tolerance and mode == "sleep" else tolerance
         result = evaluate_song(who, song_id)
         if result.error:
             raise RuntimeError(result.error)
@@ -95,6 +97,7 @@ def play_song(song_id: str, index: int, actor_spec: str, flag: str) -> dict:
             out[mode]["env_only_cpu_s_per_chunk"] = timed(none, mode)[1]
     finally:
         model.opt.disableflags, model.opt.enableflags = flags
+        model.opt.sleep_tolerance = tolerance
     return out
 
 
@@ -130,20 +133,22 @@ def main() -> None:
     p.add_argument("--subset", type=int, default=50, help="a nested pool subset (12, 25, 50, 100, 150; 0: the whole split)")
     p.add_argument("--limit", type=int, default=0, help="only the first N of those songs (0: all)")
     p.add_argument("--actor", default="expert:cache=memory", help="actor spec (the expert's precompute cache in memory)")
+    p.add_argument("--sleep-tolerance", type=float, help="opt.sleep_tolerance in the sleep mode (default: mujoco's)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--json", help="default: benchmarks/results/physics_<flag>.json")
     args = p.parse_args()
 
     songs = split_songs(args.split, args.subset or None)[: args.limit or None]
     settings = {"flag": args.flag, "split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor,
-                "workers": args.workers, "mujoco": mujoco.__version__, "cpu": provenance()["machine"]["cpu"]}
+                "workers": args.workers, **({"sleep_tolerance": args.sleep_tolerance} if args.sleep_tolerance else {}),
+                "mujoco": mujoco.__version__, "cpu": provenance()["machine"]["cpu"]}
     out = Path(args.json or REPO / f"benchmarks/results/physics_{args.flag}.json")
     per_song = {}
     if out.exists():
         old = json.loads(out.read_text())
         if old.get("settings") == settings:
             per_song = old["per_song"]
-    todo = {s: (s, i, args.actor, args.flag) for i, s in enumerate(songs) if s not in per_song}
+    todo = {s: (s, i, args.actor, args.flag, args.sleep_tolerance) for i, s in enumerate(songs) if s not in per_song}
 
     def write(complete: bool) -> dict | None:
         """Writes the result so far; returns its summary."""
