@@ -3,19 +3,22 @@
 Usage: .venv/bin/python benchmarks/physics_flags.py [--flag island|sensor|sleep] [--split train] [--subset 50]
        [--actor expert] [--workers 2] [--json benchmarks/results/physics_<flag>.json]
 
-The scene sets two of `mjtDisableBit` (`scene.set_solver_options`, `scene._build_mjcf`):
-- island: mujoco 4.0.1 solves each island of the constraint problem on its own (the default since
-  mujoco 3.3.6; robopianist asks for mujoco >= 3.1.1); each of the scene's keys resting on its joint
-  limit is an island of its own. Off and on are not the same bits.
-- sensor: the hands' sensors (joint torques, actuator velocities and forces, touch), which nothing
-  reads; they do not feed back into the dynamics, so off and on must be the same bits (the summary
-  counts the songs with identical F1).
-And one `mjtEnableBit` the scene leaves off:
-- sleep: mujoco 4's sleeping islands: a tree whose velocities stay below `opt.sleep_tolerance` is
-  frozen until something awake touches it (the keys may sleep; actuated trees, the hands, never
-  do). It needs islands, so its mode also clears the island bit. Not the same bits.
-Modes "<flag>" (computed: a disable flag clear; sleep on) and "no_<flag>" (a disable flag set; for
-sleep, the scene's own physics). Per song, in one worker
+The scene's flags (`scene.set_solver_options`, `scene._build_mjcf`), each compared here:
+- island (`mjtDisableBit`): mujoco 4.0.1 solves each island of the constraint problem on its own (the
+  default since mujoco 3.3.6; robopianist asks for mujoco >= 3.1.1); each of the scene's keys resting
+  on its joint limit is an island of its own. Off and on are not the same bits. (The scene turned
+  islands off before it turned sleep on; sleep needs them.)
+- sensor (`mjtDisableBit`): the hands' sensors (joint torques, actuator velocities and forces,
+  touch), which nothing reads; they do not feed back into the dynamics, so off and on must be the
+  same bits (the summary counts the songs with identical F1). The scene disables them.
+- sleep (`mjtEnableBit`): mujoco 4's sleeping islands: a tree whose velocities stay below
+  `opt.sleep_tolerance` is frozen until something awake touches it (the keys may sleep; actuated
+  trees, the hands, never do). Mode "sleep" is islands and sleep on, "no_sleep" both off (the
+  scene's physics before sleep); `--sleep-tolerance` sets `opt.sleep_tolerance` in the sleep mode
+  (default: the scene's, `scene.SLEEP_TOLERANCE`; the first record, physics_sleep_pool25.json, ran
+  before the scene set it, at mujoco's 1e-3). Not the same bits.
+Modes "<flag>" (computed: a disable flag clear; sleep on) and "no_<flag>" (a disable flag set;
+sleep and islands off). Per song, in one worker
 process: the actor plays the song once to fill its precompute cache, then once per mode (the order
 alternating from song to song, so a drifting VM favours neither), and the do-nothing actor plays it
 once per mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds
@@ -60,8 +63,8 @@ def mode_flags(flag: str, disable: int, enable: int) -> dict[str, tuple[int, int
     if flag in DISABLE:
         bit = DISABLE[flag]
         return {flag: (disable & ~bit, enable), f"no_{flag}": (disable | bit, enable)}
-    bit = ENABLE[flag]  # mujoco sleeps islands: the island bit cleared with it
-    return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable, enable & ~bit)}
+    bit = ENABLE[flag]  # mujoco sleeps islands: on with it, off without it (the scene's before)
+    return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable | ISLAND, enable & ~bit)}
 
 
 def play_song(song_id: str, index: int, actor_spec: str, flag: str, sleep_tolerance: float | None = None) -> dict:

@@ -10,7 +10,8 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_finger
     """Returns robopianist's own PianoWithShadowHands, wrapped in its MidiEvaluationWrapper; with
     `human_fingering`, its reward includes robopianist's own human-fingering term (the piece's labels).
     With `our_solver` (default), it solves constraints as our scene does (`scene.set_solver_options`),
-    so that the two step to the same bits; off, it runs mujoco's defaults, as robopianist does."""
+    sleep aside, so that it and `our_env_without_sleep` step to the same bits; off, it runs mujoco's
+    defaults, as robopianist does."""
     from mujoco_utils import composer_utils
     from robopianist import music
     from robopianist.suite.tasks import piano_with_shadow_hands
@@ -33,10 +34,23 @@ def stock_env(piece: str = "TwinkleTwinkleRousseau", seed: int = 0, human_finger
         hand.observables.fingertip_positions.enabled = True
     if our_solver:
         set_solver_options(task.root_entity.mjcf_model)
+        # dm_control runs mj_forward between control steps (a read after a write: robopianist sets
+        # the keys' rgba after every substep, colours off or not), and with sleeping islands
+        # mj_forward is not idempotent (its collision pass wakes the keys fingers touch): the two
+        # step alike only with sleep off, which the parity tests set on both (our_env_without_sleep)
+        task.root_entity.mjcf_model.option.flag.sleep = "disable"
     env = composer_utils.Environment(
         task=task, random_state=seed, strip_singleton_obs_buffer_dim=True, legacy_step=True
     )
     return MidiEvaluationWrapper(env)
+
+
+def our_env_without_sleep(env):
+    """Returns our env with mujoco's sleep off, as the reference steps (see `stock_env`)."""
+    import mujoco
+
+    env.model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    return env
 
 
 def rollout(env, actions: np.ndarray):

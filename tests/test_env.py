@@ -7,6 +7,7 @@ import pytest
 
 import rp1m_bench  # noqa: F401  (registers rp1m/Piano-v0)
 from rp1m_bench.env import EnvConfig, PianoEnv, observation_layout, parse_fingers
+from rp1m_bench.env.scene import SLEEP_TOLERANCE
 
 SONG = "robopianist:TwinkleTwinkleRousseau#0"
 
@@ -30,9 +31,41 @@ def test_rp1m_shapes(env):
     names = env.scene.actuator_names
     assert len(names) == 38 and not any(n.endswith(("A_THJ5", "A_THJ1", "A_LFJ5")) for n in names)
     assert env.model.opt.timestep == 0.005
-    assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND, "one constraint solve (scene.set_solver_options)"
+    assert not env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND, "islands: sleep needs them"
+    assert env.model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP, "keys at rest sleep (scene.set_solver_options)"
+    assert env.model.opt.sleep_tolerance == SLEEP_TOLERANCE
     assert env.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_SENSOR, "no sensors: nothing reads them"
     assert env.scene.action_high[-1] == 1.0 and env.scene.action_low[-1] == 0.0
+
+
+def test_a_released_key_does_not_sleep_down():
+    """Keys at rest sleep, and a key a finger held still comes back up when the finger leaves: at
+    mujoco's default sleep tolerance (1e-3) it would fall asleep where it was (bwv412's first such key
+    at step 112 of the expert's rollout); at SLEEP_TOLERANCE its spring's first substep wakes it."""
+    from rp1m_bench.actors.expert import make_expert_actor
+    from rp1m_bench.play import rollout
+
+    env = PianoEnv("music21:bach/bwv412#0")
+    m = env.model
+    joint_at = {int(q): j for j, q in enumerate(m.jnt_qposadr)}
+    key_tree = m.body_treeid[m.jnt_bodyid[[joint_at[int(q)] for q in env.scene.key_qpos]]]  # each key's tree
+    actor = make_expert_actor("cache=memory")
+
+    def stuck_and_asleep(tolerance):
+        env.model.opt.sleep_tolerance = tolerance
+        stuck, asleep = [], []
+
+        def check(e, t):
+            sleeping = e.data.tree_asleep[key_tree] >= 0
+            stuck.append(int(np.sum(sleeping & (e.data.qpos[env.scene.key_qpos] > 0.002))))
+            asleep.append(int(sleeping.sum()))
+
+        rollout(env, actor, seed=0, on_step=check, max_steps=150)
+        return sum(stuck), max(asleep)
+
+    stuck, asleep = stuck_and_asleep(SLEEP_TOLERANCE)
+    assert stuck == 0 and asleep > 60, (stuck, asleep)  # most keys sleep; none is left down
+    assert stuck_and_asleep(1e-3)[0] > 0  # what the tolerance prevents (the check can fail)
 
 
 def test_goal_is_the_next_eleven_steps(env):

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
+from robopianist_reference import our_env_without_sleep, stock_env
 from robopianist_reference import rollout as stock_rollout
-from robopianist_reference import stock_env
 
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.evaluation import key_press_f1, sustain_f1
@@ -29,7 +29,7 @@ def pressing_actions(env: PianoEnv, steps: int, seed: int) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def both():
-    ours = PianoEnv(SONG, EnvConfig(fingering_reward="none"))
+    ours = our_env_without_sleep(PianoEnv(SONG, EnvConfig(fingering_reward="none")))
     actions = pressing_actions(ours, ours.song.n_steps, seed=3)
     stock = stock_env()
     observations, rewards, activations = stock_rollout(stock, actions)
@@ -71,7 +71,7 @@ def test_human_fingering_reward_equals_robopianists(both):
     """With the piece's own fingering labels, our reward (`fingering_reward="human"`) is stock
     robopianist 1.0.10's, fingering term included, step for step on the same trajectory."""
     _, actions, _, _, plain_rewards, _ = both
-    ours = PianoEnv(SONG, EnvConfig(fingering_reward="human"))
+    ours = our_env_without_sleep(PianoEnv(SONG, EnvConfig(fingering_reward="human")))
     assert ours.song.has_fingering
     _, stock_rewards, _ = stock_rollout(stock_env(human_fingering=True), actions)
     ours.reset()

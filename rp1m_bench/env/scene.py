@@ -23,6 +23,7 @@ CONTROL_TIMESTEP = RP1M.control_timestep  # 0.05 s: the goals' step is the contr
 N_SUBSTEPS = round(CONTROL_TIMESTEP / PHYSICS_TIMESTEP)
 KEY_ACTIVATION_THRESHOLD = 0.00872665  # rad (0.5 deg): robopianist's pressed-key threshold
 SUSTAIN_THRESHOLD = 0.5
+SLEEP_TOLERANCE = 1e-5  # mujoco's opt.sleep_tolerance (its default 1e-3 leaves released keys down)
 N_HAND_ACTUATORS = 19  # per hand: RoboPianist's reduced action space (THJ5, THJ1, LFJ5 removed)
 ACTION_DIM = 2 * N_HAND_ACTUATORS + 1  # both hands, then the sustain pedal
 FINGER_NAMES = tuple(
@@ -148,12 +149,18 @@ def _build_mjcf():
 def set_solver_options(mjcf_model) -> None:
     """Sets the constraint solver's options on a piano MJCF (ours, and the stock reference's).
 
-    One solve for the whole scene, not one per island: mujoco splits the constraint problem into
-    islands by default since 3.3.6, and here each key resting on its joint limit is an island of
-    its own, whose bookkeeping costs more than it saves. Off, the env alone costs 0.70x and
-    the expert's cached rollout 0.86x (median per song, first 50 pool songs; 0.68x and 0.93x on the
-    OOD songs), F1 unchanged within the noise (benchmarks/results/physics_islands_*_amd.json)."""
-    mjcf_model.option.flag.island = "disable"
+    MuJoCo 4's sleeping islands: a key at rest (its island) is frozen, out of kinematics, collision
+    and the constraint solve, until a finger touches it; the hands never sleep. Sleep needs
+    islands, which alone cost more than they save here (each key resting on its joint limit is an
+    island of its own: the env 1.43x, the expert's cached rollout 1.16x; physics_islands_*_amd.json).
+    At SLEEP_TOLERANCE, against islands and sleep off, side by side on the first 50 pool songs: F1
+    the same within the noise, the env alone 0.83x and the expert's cached rollout 0.85x the CPU
+    (benchmarks/results/physics_sleep1e5_pool50.json). At mujoco's default tolerance (1e-3) a key a
+    finger held still falls asleep where the finger leaves it and stays down (F1 -0.014,
+    physics_sleep_pool25.json); at 1e-5 a released key's first substep under its spring is too fast
+    to sleep (tests/test_env.py pins it)."""
+    mjcf_model.option.flag.sleep = "enable"
+    mjcf_model.option.sleep_tolerance = SLEEP_TOLERANCE
 
 
 def build_scene() -> Scene:
