@@ -154,11 +154,13 @@ def set_solver_options(mjcf_model) -> None:
     islands, which alone cost more than they save here (each key resting on its joint limit is an
     island of its own: the env 1.43x, the expert's cached rollout 1.16x; physics_islands_*_amd.json).
     At SLEEP_TOLERANCE, against islands and sleep off, side by side on the first 50 pool songs: F1
-    the same within the noise, the env alone 0.83x and the expert's cached rollout 0.85x the CPU
+    the same within the noise, the env alone 0.82x and the expert's cached rollout 0.85x the CPU
     (benchmarks/results/physics_sleep1e5_pool50.json). At mujoco's default tolerance (1e-3) a key a
     finger held still falls asleep where the finger leaves it and stays down (F1 -0.014,
     physics_sleep_pool25.json); at 1e-5 a released key's first substep under its spring is too fast
-    to sleep (tests/test_env.py pins it)."""
+    to sleep (tests/test_env.py pins it). Under sleep mj_forward is not idempotent (its collision
+    pass wakes what fingers touch) and qpos/qvel are not the whole state: nothing between steps calls
+    mj_forward, and the search copies MjData whole (mj_copyData), so it still predicts the env's step."""
     mjcf_model.option.flag.sleep = "enable"
     mjcf_model.option.sleep_tolerance = SLEEP_TOLERANCE
 
