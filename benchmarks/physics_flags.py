@@ -6,8 +6,8 @@ Usage: .venv/bin/python benchmarks/physics_flags.py [--flag island|sensor|sleep]
 The scene's flags (`scene.set_solver_options`, `scene._build_mjcf`), each compared here:
 - island (`mjtDisableBit`): mujoco 4.0.1 solves each island of the constraint problem on its own (the
   default since mujoco 3.3.6; robopianist asks for mujoco >= 3.1.1); each of the scene's keys resting
-  on its joint limit is an island of its own. Off and on are not the same bits. (The scene turned
-  islands off before it turned sleep on; sleep needs them.)
+  on its joint limit is an island of its own. Off and on are not the same bits. Both modes run with
+  sleep off (sleep needs islands; the scene had islands off before it turned sleep on).
 - sensor (`mjtDisableBit`): the hands' sensors (joint torques, actuator velocities and forces,
   touch), which nothing reads; they do not feed back into the dynamics, so off and on must be the
   same bits (the summary counts the songs with identical F1). The scene disables them.
@@ -44,6 +44,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
 from rp1m_bench.atomic import write_file
+from rp1m_bench.env.scene import SLEEP_TOLERANCE
 from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
 from rp1m_bench.progress import progress_bar
@@ -62,6 +63,8 @@ def mode_flags(flag: str, disable: int, enable: int) -> dict[str, tuple[int, int
     """Each mode's (opt.disableflags, opt.enableflags), from the scene's own."""
     if flag in DISABLE:
         bit = DISABLE[flag]
+        if flag == "island":  # islands alone: no sleep in either mode
+            enable &= ~ENABLE["sleep"]
         return {flag: (disable & ~bit, enable), f"no_{flag}": (disable | bit, enable)}
     bit = ENABLE[flag]  # mujoco sleeps islands: on with it, off without it (the scene's before)
     return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable | ISLAND, enable & ~bit)}
@@ -82,7 +85,7 @@ def play_song(song_id: str, index: int, actor_spec: str, flag: str, sleep_tolera
 
     def timed(who, mode):
         model.opt.disableflags, model.opt.enableflags = bits[mode]
-        model.opt.sleep_tolerance = sleep_tolerance if sleep_tolerance and mode == "sleep" else tolerance
+        model.opt.sleep_tolerance = sleep_tolerance if sleep_tolerance is not None and mode == "sleep" else tolerance
         result = evaluate_song(who, song_id)
         if result.error:
             raise RuntimeError(result.error)
@@ -136,14 +139,17 @@ def main() -> None:
     p.add_argument("--subset", type=int, default=50, help="a nested pool subset (12, 25, 50, 100, 150; 0: the whole split)")
     p.add_argument("--limit", type=int, default=0, help="only the first N of those songs (0: all)")
     p.add_argument("--actor", default="expert:cache=memory", help="actor spec (the expert's precompute cache in memory)")
-    p.add_argument("--sleep-tolerance", type=float, help="opt.sleep_tolerance in the sleep mode (default: mujoco's)")
+    p.add_argument("--sleep-tolerance", type=float,
+                   help="opt.sleep_tolerance in the sleep mode (default: the scene's, scene.SLEEP_TOLERANCE)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--json", help="default: benchmarks/results/physics_<flag>.json")
     args = p.parse_args()
 
     songs = split_songs(args.split, args.subset or None)[: args.limit or None]
     settings = {"flag": args.flag, "split": args.split, "subset": args.subset, "limit": args.limit, "actor": args.actor,
-                "workers": args.workers, **({"sleep_tolerance": args.sleep_tolerance} if args.sleep_tolerance else {}),
+                "workers": args.workers,
+                **({"sleep_tolerance": SLEEP_TOLERANCE if args.sleep_tolerance is None else args.sleep_tolerance}
+                   if args.flag == "sleep" else {}),
                 "mujoco": mujoco.__version__, "cpu": provenance()["machine"]["cpu"]}
     out = Path(args.json or REPO / f"benchmarks/results/physics_{args.flag}.json")
     per_song = {}

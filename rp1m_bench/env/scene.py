@@ -152,7 +152,8 @@ def set_solver_options(mjcf_model) -> None:
     MuJoCo 4's sleeping islands: a key at rest (its island) is frozen, out of kinematics, collision
     and the constraint solve, until a finger touches it; the hands never sleep. Sleep needs
     islands, which alone cost more than they save here (each key resting on its joint limit is an
-    island of its own: the env 1.43x, the expert's cached rollout 1.16x; physics_islands_*_amd.json).
+    island of its own: the env 1.44x, the expert's cached rollout 1.16x on the first 50 pool songs;
+    physics_islands_pool50_amd.json).
     At SLEEP_TOLERANCE, against islands and sleep off, side by side on the first 50 pool songs: F1
     the same within the noise, the env alone 0.82x and the expert's cached rollout 0.85x the CPU
     (benchmarks/results/physics_sleep1e5_pool50.json). At mujoco's default tolerance (1e-3) a key a
