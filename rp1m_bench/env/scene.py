@@ -149,8 +149,8 @@ def _build_mjcf():
 def set_solver_options(mjcf_model) -> None:
     """Sets the constraint solver's options on a piano MJCF (ours, and the stock reference's).
 
-    MuJoCo 4's sleeping islands: a key at rest (its island) is frozen, out of kinematics, collision
-    and the constraint solve, until a finger touches it; the hands never sleep. Sleep needs
+    MuJoCo 4's sleeping islands: a key at rest (its island) is frozen (no kinematics, no constraint
+    rows) until a finger touches it; the hands never sleep. Sleep needs
     islands, which alone cost more than they save here (each key resting on its joint limit is an
     island of its own: the env 1.44x, the expert's cached rollout 1.16x on the first 50 pool songs;
     physics_islands_pool50_amd.json).
