@@ -18,8 +18,7 @@ The scene's flags (`scene.set_solver_options`, `scene._build_mjcf`), each compar
   (default: the scene's, `scene.SLEEP_TOLERANCE`; the first record, physics_sleep_pool25.json, ran
   before the scene set it, at mujoco's 1e-3). Not the same bits.
 Modes "<flag>" (computed: a disable flag clear; sleep on) and "no_<flag>" (a disable flag set;
-sleep and islands off). Per song, in one worker
-process: the actor plays the song once to fill its precompute cache, then once per mode (the order
+sleep and islands off). Per song, in one worker process: the actor plays the song once to fill its precompute cache, then once per mode (the order
 alternating from song to song, so a drifting VM favours neither), and the do-nothing actor plays it
 once per mode (the env's physics alone). Reported per mode: the actor's F1 and process CPU-seconds
 per 550-step chunk, simulated control steps per step; paired per song: the F1 difference, its
@@ -49,8 +48,7 @@ from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
 from rp1m_bench.progress import progress_bar
 
-ISLAND = int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
-DISABLE = {"island": ISLAND, "sensor": int(mujoco.mjtDisableBit.mjDSBL_SENSOR)}
+DISABLE = {"island": int(mujoco.mjtDisableBit.mjDSBL_ISLAND), "sensor": int(mujoco.mjtDisableBit.mjDSBL_SENSOR)}
 ENABLE = {"sleep": int(mujoco.mjtEnableBit.mjENBL_SLEEP)}
 FLAGS = (*DISABLE, *ENABLE)
 
@@ -66,8 +64,8 @@ def mode_flags(flag: str, disable: int, enable: int) -> dict[str, tuple[int, int
         if flag == "island":  # islands alone: no sleep in either mode
             enable &= ~ENABLE["sleep"]
         return {flag: (disable & ~bit, enable), f"no_{flag}": (disable | bit, enable)}
-    bit = ENABLE[flag]  # mujoco sleeps islands: on with it, off without it (the scene's before)
-    return {flag: (disable & ~ISLAND, enable | bit), f"no_{flag}": (disable | ISLAND, enable & ~bit)}
+    bit, island = ENABLE[flag], DISABLE["island"]  # mujoco sleeps islands: on with it, off without it
+    return {flag: (disable & ~island, enable | bit), f"no_{flag}": (disable | island, enable & ~bit)}
 
 
 def play_song(song_id: str, index: int, actor_spec: str, flag: str, sleep_tolerance: float | None = None) -> dict:
