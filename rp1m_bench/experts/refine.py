@@ -94,7 +94,10 @@ class OneStepRefiner:
     6% / 9% / 11% less CPU than it: keys barely moving are the ones its extra corrections win.
     benchmarks/results/expert_carry_pool25_rejected.json, expert_near_pool25_rejected.json. Searching
     a due key the last step's search left up with `patience`, not `miss_patience`, was tried: 1.13x
-    the default's simulations instead of 1.20x, none of the F1 kept, expert_pool50_giveup_amd.json.)
+    the default's simulations instead of 1.20x, none of the F1 kept, expert_pool50_giveup_amd.json.
+    Simulating the candidates with physics steps twice the env's (5 of 0.01 s) was tried: a simulation
+    ~0.57x the CPU, but F1 -0.014 +- 0.007 for the default and -0.022 +- 0.007 for the aimed variant
+    on the 12 in-distribution songs, paired: it mispredicts presses, expert_coarse_id12_rejected.json.)
     `aimed=4,hold=off,miss_patience=99` plays like search="every" (-0.0015 +- 0.0020 on the 150-song
     pool, paired, 0.810 against its 0.807 with the little fingers disabled) for 1.35x the default's
     CPU, 0.36x search="every"'s (median per-song ratios): the chained aimed corrections are what the
