@@ -8,31 +8,36 @@ core. Beside them, simulated control steps per control step (the env's own and t
 one-step search's, `SongResult.simulated_steps`): most of the CPU (`benchmarks/expert_profile.py`)
 and, unlike CPU-seconds on a shared virtual machine whose speed drifts from minute to minute, the
 same on every machine. Every actor after the first is also compared with the first, song by song
-(mean paired F1 difference and its standard error; median per-song CPU and simulation ratios). The planned expert's precompute cache starts empty in a
-temporary folder, so a spec with `cache=off` (or the first pass of one with the cache on) is
-the cold cost, and a later pass of the same spec the cost with the song's plan and IK targets
-cached. The earlier expert is `expert:search=every,cache=off`:
+(mean paired F1 difference and its standard error; median per-song CPU and simulation ratios).
+
+Each song is one worker's task: it plays the song with every actor in turn, so an actor's CPU-seconds
+and the reference's on a song are measured a minute apart, not a whole sweep of the pool apart (the
+VM's speed drifts by up to 2x over an afternoon). Each song starts with the planned expert's
+precompute cache empty, so a spec with `cache=off` (or the first of the song's actors with the cache
+on) pays the cold cost, and a later actor with the cache on the cost with the song's plan and IK
+targets cached. The earlier expert is `expert:search=every,cache=off`:
 
     benchmarks/experts.py --split train --actors before=expert:search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
 
 `--compare FILE --reference LABEL` compares every actor of an earlier --json result (of an unfinished
-one, the actors it finished) with another of its actors than the first, song by song, and adds the comparison to the file
+one, on the songs it finished) with another of its actors than the first, song by song, and adds the comparison to the file
 (`paired_with_<LABEL>`); `--reference OTHER.json:LABEL` takes the reference from another run (pair
 across runs only where an actor both ran scored the same on every song, as the README says).
 
-With --json the run resumes: the file is written after every actor (`"complete": false` until the
-last), and a run with the same settings at the same commit keeps the actors it finished and their
-cache (under runs/benchmarks/<json name>/), pruned to what it was when the last of them ended, so a
-killed run loses only the actor in flight and every actor's cost is measured from the same cache
-state as in one uninterrupted run.
+With --json the run resumes: the file is written after every song (`"complete": false` until the
+last; an unfinished file holds the songs every actor played, so it compares like a smaller run), and
+a run with the same settings at the same commit keeps them, so a killed run loses only the songs in
+flight, which start again cold.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -43,9 +48,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
 from rp1m_bench.atomic import write_file
-from rp1m_bench.evaluation import evaluate
-from rp1m_bench.evaluation.evaluator import SongResult
+from rp1m_bench.evaluation.evaluator import SongResult, evaluate_song
 from rp1m_bench.music.splits import split_songs
+from rp1m_bench.parallel import fan_out
+from rp1m_bench.play import episode_seed
+from rp1m_bench.progress import progress_bar
 
 
 def summarise(results) -> dict:
@@ -146,10 +153,11 @@ def print_comparisons(comparisons: dict, reference: str) -> None:
 
 def compare(path: Path, reference: str | None) -> None:
     """Adds `paired_with_<reference>` (every other actor against it) to a --json result; of an unfinished
-    run, the actors it finished (its resume rewrites the file without the comparison)."""
+    run, on the songs it finished (its resume rewrites the file without the comparison)."""
     data = json.loads(path.read_text())
     if data.get("complete") is False:
-        print(f"{path}: an unfinished run; comparing the actors it finished: {', '.join(data['songs'])}")
+        played = len(next(iter(data["songs"].values()), []))
+        print(f"{path}: an unfinished run; comparing the {played} songs it finished")
     results = {label: [SongResult.from_json(r) for r in rows] for label, rows in data["songs"].items()}
     reference = reference or next(iter(results))
     source, label = (reference.rsplit(":", 1) if ".json:" in reference else (None, reference))
@@ -165,39 +173,35 @@ def compare(path: Path, reference: str | None) -> None:
     write_json(path, data)
 
 
+def play_song(actors: dict[str, str], song: str, config, cache_root: str) -> dict[str, SongResult]:
+    """Plays one song with every actor in turn (a worker's task), from an empty precompute cache."""
+    from rp1m_bench.experts import cache
+
+    folder = Path(cache_root) / hashlib.sha1(song.encode()).hexdigest()[:16]
+    shutil.rmtree(folder, ignore_errors=True)  # what a killed run left of this song
+    os.environ["RP1M_EXPERT_CACHE"] = str(folder)
+    cache.clear_memory()
+    try:
+        return {label: evaluate_song(spec, song, 0, config) for label, spec in actors.items()}
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 class Resume:
-    """The --json file as the run's state: the actors a killed run finished, and their cache."""
+    """The --json file as the run's state: the songs a killed run finished, each played by every actor."""
 
     def __init__(self, out: Path, settings: dict) -> None:
-        import shutil
-
         self.out, self.settings = out, settings
-        self.cache = REPO / "runs" / "benchmarks" / out.stem / "cache"
-        self.marks = self.cache.parent / "cache_after.json"  # the cache's files when each actor ended
         self.commit = provenance()["commit"]
-        self.done: dict[str, list[dict]] = {}
+        self.done: dict[str, dict[str, dict]] = {}  # song -> actor -> its row
         earlier = json.loads(out.read_text()) if out.exists() else None
         if earlier is not None and earlier.get("complete") is False:
             if earlier["settings"] != settings or earlier["commit"] != self.commit or earlier.get("dirty"):
                 raise SystemExit(f"{out}: an unfinished run of other settings, another commit or an uncommitted tree "
                                  f"({earlier['commit']}); delete it to start over")
-            self.done = earlier["songs"]  # the actors finished, a prefix of `actors`
-        elif self.cache.parent.exists():  # a new run: start cold
-            shutil.rmtree(self.cache.parent)
-        self.cache.mkdir(parents=True, exist_ok=True)
-        marks = json.loads(self.marks.read_text()) if self.marks.exists() else {}
-        keep = set(marks.get(list(self.done)[-1], ())) if self.done else set()
-        for path in self.cache.iterdir():  # what the actor killed in flight added
-            if path.name not in keep:
-                path.unlink()
-
-    def after_actor(self, label: str, rows: dict, per_song: dict, complete: bool) -> None:
-        marks = json.loads(self.marks.read_text()) if self.marks.exists() else {}
-        marks[label] = sorted(p.name for p in self.cache.iterdir())
-        self.marks.write_text(json.dumps(marks))
-        self.done[label] = per_song[label]
-        if not complete:
-            self.write(rows, per_song, complete=False)
+            for label, rows in earlier["songs"].items():
+                for row in rows:
+                    self.done.setdefault(row["song"], {})[label] = row
 
     def write(self, rows: dict, per_song: dict, complete: bool, comparisons: dict | None = None) -> None:
         data = {"summary": rows, **(comparisons or {}), "settings": self.settings, **provenance(),
@@ -205,10 +209,14 @@ class Resume:
                 "complete": complete}
         write_json(self.out, data)
 
-    def finish(self) -> None:
-        import shutil
 
-        shutil.rmtree(self.cache.parent, ignore_errors=True)
+def tables(actors: dict[str, str], songs: list[str], done: dict[str, dict[str, dict]]) -> tuple:
+    """Returns (summary rows, per-song rows, results) of the songs every actor played, in `songs`' order."""
+    played = [s for s in songs if s in done]
+    per_song = {label: [done[s][label] for s in played] for label in actors}
+    results = {label: [SongResult.from_json(r) for r in rows] for label, rows in per_song.items()}
+    rows = {label: {"actor": spec, **summarise(results[label])} for label, spec in actors.items()}
+    return rows, per_song, results
 
 
 def main() -> None:
@@ -244,21 +252,26 @@ def main() -> None:
     songs = split_songs(args.split, args.subset)
     actors = dict(a.split("=", 1) if "=" in a.split(":")[0] else (a, a) for a in args.actors)
     settings = {"split": args.split, "subset": args.subset, "actors": actors, "seed": 0,
-                "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count()}
+                "disabled_fingers": list(config.disabled_fingers), "workers": args.workers or os.cpu_count(),
+                "schedule": "each song played by every actor in turn"}
     out = Path(args.json) if args.json else None
     state = Resume(out, settings) if out else None
-    os.environ["RP1M_EXPERT_CACHE"] = str(state.cache) if state else tempfile.mkdtemp(prefix="rp1m-expert-cache-")
-    rows, per_song, results = {}, {}, {}
-    for label, spec in actors.items():
-        if state and label in state.done:
-            print(f"{label}: kept from the interrupted run in {out}")
-            results[label] = [SongResult.from_json(r) for r in state.done[label]]
-        else:
-            results[label] = evaluate(spec, songs, seed=0, config=config, workers=args.workers)
-        rows[label] = {"actor": spec, **summarise(results[label])}
-        per_song[label] = [r.to_json() for r in results[label]]
-        if state and label not in state.done:
-            state.after_actor(label, rows, per_song, complete=len(rows) == len(actors))
+    done = state.done if state else {}
+    if done:
+        print(f"{len(done)} songs kept from the interrupted run in {out}")
+    cache_root = REPO / "runs" / "benchmarks" / out.stem / "cache" if out else Path(tempfile.mkdtemp(prefix="rp1m-expert-"))
+    tasks = {s: (actors, s, config, str(cache_root)) for s in songs if s not in done}
+    with progress_bar(True, f"{len(actors)} actors per song", len(tasks)) as advance:
+        for song, result in fan_out(play_song, tasks, args.workers):
+            if isinstance(result, Exception):  # the worker itself died
+                error = f"{song}: {result}"
+                result = {label: SongResult(song, episode_seed(0, song), error=error) for label in actors}
+            done[song] = {label: r.to_json() for label, r in result.items()}
+            if state and len(done) < len(songs):
+                state.write(*tables(actors, songs, done)[:2], complete=False)
+            advance()
+    shutil.rmtree(cache_root, ignore_errors=True)
+    rows, per_song, results = tables(actors, songs, done)
     first = next(iter(actors))
     comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
     cols = ["mean_f1", "median_f1", "share_f1_ge_0.75", "share_f1_ge_0.5", "mean_onset_f1",
@@ -274,7 +287,6 @@ def main() -> None:
         plot_cost(per_song, args.plot_cost, f"{len(songs)} chunks of split {args.split!r}")
     if state:
         state.write(rows, per_song, complete=True, comparisons={"paired_with_" + first: comparisons})
-        state.finish()
 
 
 if __name__ == "__main__":
