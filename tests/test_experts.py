@@ -406,15 +406,16 @@ def test_a_laxer_firmness_settles_hands_sooner():
 def test_patience_ends_a_search_that_stops_helping():
     """patience=P: P corrections in a row that improve no unsettled hand end the step's search;
     patience=1 simulates fewer candidates than a search that goes on to its budget, and
-    miss_patience=99 (go on while a planned due key is up) lies between the two."""
+    miss_patience=99 (go on while a planned due key is up; the default) lies between the two."""
     env = PianoEnv(TWINKLE)
     simulated = {}
-    for spec in ("patience=1", "patience=1,miss_patience=99", "patience=99"):
+    for spec in ("patience=1,miss_patience=1", "patience=1", "patience=99,miss_patience=99"):
         expert = make_actor(f"expert:{spec}")
         rollout(env, expert, seed=0, max_steps=120)
         assert expert.refiner.settings.patience == int(spec.split(",")[0].split("=")[1])
         simulated[spec] = expert.refiner.simulated
-    assert simulated["patience=1"] < simulated["patience=1,miss_patience=99"] < simulated["patience=99"]
+    assert expert.refiner.settings.miss_patience == 99 and make_actor("expert").search_settings.miss_patience == 99
+    assert simulated["patience=1,miss_patience=1"] < simulated["patience=1"] < simulated["patience=99,miss_patience=99"]
 
 
 def test_aimed_sets_how_many_chained_aimed_corrections_the_gated_search_tries():

@@ -32,8 +32,14 @@ CHAINS = ("last", "best")  # what the gated search's next aimed correction build
 ORDERS = {"wins": (4, 2, 9, 3, 1, 10, 7, 8, 5, 6), "f1": (4, 3, 9, 1, 2, 10, 7, 8, 5, 6)}
 CANDIDATE_NAMES = ("tracked", "wrist +0.04", "wrist -0.04", "wrist +0.12", "wrist -0.12", "lateral +3 mm",
                    "lateral -3 mm", "lateral +7 mm", "lateral -7 mm", "deeper", "lift idle")  # `_candidates`' order
-GATED_AIMED = 2  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
+# The gated search's defaults since the evening of 2026-12-20: 4 chained aimed corrections, no hold, and the search
+# going on while a planned due key is up. Under sleep, whole pool, each song by every actor in turn, against the default
+# before (`expert:aimed=2,hold=on,miss_patience=3`): +0.0059 +- 0.0013 F1 paired (better on 100 of 150) for 1.38x its
+# CPU, -0.0031 +- 0.0019 against search="every" at 0.46x its CPU (expert_pool150_interleaved_zen4.json); 0.809
+# against 0.782 with the little fingers disabled (expert_id_4fingers_sleep_zen4.json).
+GATED_AIMED = 4  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
+MISS_PATIENCE = 99  # the same while a planned due key is still up: the search goes on to its budget
 # A press this firm and clean is not searched further (see `_settled`). 0.8, not the earlier 0.95:
 # on the 150-song pool, side by side, the same F1 (-0.0001 +- 0.0018 paired) for 9% less CPU
 # (benchmarks/results/expert_firm_pool150_intel.json); `expert:firm=0.95` is the earlier setting.
@@ -47,10 +53,10 @@ class SearchSettings:
 
     search: str = "gated"  # or "every": every correction at every step (the expert's earlier search)
     budget: int = 8  # corrections the gated search tries at most per step
-    hold: bool = True  # the gated search keeps a settled hand's best correction in its later trials
+    hold: bool = False  # the gated search keeps a settled hand's best correction in its later trials
     firm: float = FINE_SHAPING  # a press this firm and clean settles its hand (see `_settled`)
     patience: int = PATIENCE  # corrections in a row that improve no unsettled hand end the search
-    miss_patience: int | None = None  # the same while a planned due key is still up (None: patience)
+    miss_patience: int | None = MISS_PATIENCE  # the same while a planned due key is still up (None: patience)
     aimed: int = GATED_AIMED  # chained corrections aimed at an outcome's mistakes, tried first
     chain: str = "last"  # what each aimed correction builds on: the last aimed trial, or each hand's "best"
     lead: int = 0  # corrections of the order the gated search tries before the aimed ones
@@ -87,7 +93,8 @@ class OneStepRefiner:
     before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
     search="every" tries every correction at every step (the expert's earlier search; `budget`,
     `hold`, `firm`, the patiences, `aimed`, `chain`, `lead` and `order` are the gated search's).
-    (Trying the last step's kept corrections first, right after the tracked controls, was tried:
+    (Tried against the defaults before 2026-12-20 evening, `aimed=2,hold=on,miss_patience=3`, "the default" below:
+    trying the last step's kept corrections first, right after the tracked controls, was tried:
     -0.0075 +- 0.0045 F1 on the first 25 pool songs, paired, for 2% less CPU. Keeping `miss_patience`
     only for due keys already at least 10% / 30% / 60% down in the best outcome was tried: it kept
     +0.0038 / +0.0037 / +0.0006 of `miss_patience=99`'s +0.0070 over the default on those songs for
@@ -98,11 +105,11 @@ class OneStepRefiner:
     Simulating the candidates with physics steps twice the env's (5 of 0.01 s) was tried: a simulation
     ~0.57x the CPU, but F1 -0.014 +- 0.007 for the default and -0.022 +- 0.007 for the aimed variant
     on the 12 in-distribution songs, paired: it mispredicts presses, expert_coarse_id12_rejected.json.)
-    `aimed=4,hold=off,miss_patience=99` plays like search="every" (-0.0015 +- 0.0020 on the 150-song
-    pool, paired, 0.810 against its 0.807 with the little fingers disabled) for 1.35x the default's
-    CPU, 0.36x search="every"'s (median per-song ratios): the chained aimed corrections are what the
-    gated default lacks (benchmarks/results/expert_pool150_aimed_intel.json,
-    expert_id_4fingers_aimed*_intel.json).
+    The defaults now, `aimed=4,hold=off,miss_patience=99`, play like search="every" (-0.0031 +- 0.0019 on
+    the 150-song pool under sleep, paired, 0.809 against its 0.806 with the little fingers disabled) for
+    1.38x the earlier default's CPU, 0.46x search="every"'s (median per-song ratios, each song played by
+    all three in turn): the chained aimed corrections are what the earlier default lacked
+    (benchmarks/results/expert_pool150_interleaved_zen4.json, expert_id_4fingers_sleep_zen4.json).
     """
 
     def __init__(self, scene: Scene, settings: SearchSettings = SearchSettings()) -> None:
