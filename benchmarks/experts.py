@@ -15,7 +15,8 @@ and the reference's on a song are measured a minute apart, not a whole sweep of 
 VM's speed drifts by up to 2x over an afternoon). Each song starts with the planned expert's
 precompute cache empty, so a spec with `cache=off` (or the first of the song's actors with the cache
 on) pays the cold cost, and a later actor with the cache on the cost with the song's plan and IK
-targets cached. The earlier expert is `expert:search=every,cache=off`:
+targets cached, and the re-strike postures the song's earlier actors solved (in memory, as a worker's
+later rollouts of a song reuse them; the actor-by-actor sweeps before read the cache from disk, without). The earlier expert is `expert:search=every,cache=off`:
 
     benchmarks/experts.py --split train --actors before=expert:search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json
@@ -51,12 +52,13 @@ from rp1m_bench.atomic import write_file
 from rp1m_bench.evaluation.evaluator import SongResult, evaluate_song
 from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
-from rp1m_bench.play import episode_seed
 from rp1m_bench.progress import progress_bar
 
 
 def summarise(results) -> dict:
     scored = [r for r in results if r.error is None]
+    if not scored:  # an actor that failed on every song played so far
+        return {"songs": len(results), "errors": len(results)}
     f1 = np.array([r.metrics["f1"] for r in scored])
     cpu = np.array([r.cpu_seconds * 550 / r.steps for r in scored])
     sims = np.array([r.simulated_steps / r.steps for r in scored if r.simulated_steps])  # none in older results
@@ -263,15 +265,17 @@ def main() -> None:
     tasks = {s: (actors, s, config, str(cache_root)) for s in songs if s not in done}
     with progress_bar(True, f"{len(actors)} actors per song", len(tasks)) as advance:
         for song, result in fan_out(play_song, tasks, args.workers):
-            if isinstance(result, Exception):  # the worker itself died
-                error = f"{song}: {result}"
-                result = {label: SongResult(song, episode_seed(0, song), error=error) for label in actors}
+            if isinstance(result, Exception):  # the worker itself died: not kept, a rerun retries the song
+                print(f"{song}: its worker died ({result}); rerun the command to play it again")
+                continue
             done[song] = {label: r.to_json() for label, r in result.items()}
             if state and len(done) < len(songs):
                 state.write(*tables(actors, songs, done)[:2], complete=False)
             advance()
     shutil.rmtree(cache_root, ignore_errors=True)
     rows, per_song, results = tables(actors, songs, done)
+    if len(done) < len(songs):
+        raise SystemExit(f"{len(songs) - len(done)} songs unplayed; the file keeps the {len(done)} played")
     first = next(iter(actors))
     comparisons = {label: paired(results[label], results[first]) for label in actors if label != first}
     cols = ["mean_f1", "median_f1", "share_f1_ge_0.75", "share_f1_ge_0.5", "mean_onset_f1",

@@ -5,8 +5,8 @@ The plan and the tracker get a finger within millimetres of its key; whether the
 the 0.5° threshold, or a neighbour goes down with it, is decided by contact details no model
 here captures. MuJoCo does: each candidate is simulated for one control step from the current
 state, and each hand keeps the candidate that scores best on its own keys. When one trial
-simulated both hands' kept corrections (the same candidate, or a settled hand holding its own
-while the other searched), that simulated step is the env's next step (`outcome`, for `offer_step`).
+simulated both hands' kept corrections (the same candidate, or with `hold` a settled hand holding
+its own while the other searched), that simulated step is the env's next step (`outcome`, for `offer_step`).
 """
 
 from __future__ import annotations
@@ -108,7 +108,7 @@ class OneStepRefiner:
     The defaults now, `aimed=4,hold=off,miss_patience=99`, play like search="every" (-0.0031 +- 0.0019 on
     the 150-song pool under sleep, paired, 0.809 against its 0.806 with the little fingers disabled) for
     1.38x the earlier default's CPU, 0.46x search="every"'s (median per-song ratios, each song played by
-    all three in turn): the chained aimed corrections are what the earlier default lacked
+    every actor in turn): the chained aimed corrections are what the earlier default lacked
     (benchmarks/results/expert_pool150_interleaved_zen4.json, expert_id_4fingers_sleep_zen4.json).
     """
 
@@ -230,8 +230,8 @@ class OneStepRefiner:
 
         def trial(delta, name: str) -> tuple:
             """Simulates u + delta; returns the outcome and whether it improved an unsettled hand.
-            A hand already settled keeps its best correction (the hands do not interact within a
-            step), so the trial that settles the other hand simulates exactly the chosen controls."""
+            With `hold`, a hand already settled keeps its best correction (the hands do not interact
+            within a step), so the trial that settles the other hand simulates exactly the chosen controls."""
             if self.hold_settled:
                 delta = delta.copy()
                 for hand in (0, 1):
