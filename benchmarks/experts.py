@@ -16,7 +16,8 @@ VM's speed drifts by up to 2x over an afternoon). Each song starts with the plan
 precompute cache empty, so a spec with `cache=off` (or the first of the song's actors with the cache
 on) pays the cold cost, and a later actor with the cache on the cost with the song's plan and IK
 targets cached, and the re-strike postures the song's earlier actors solved (in memory, as a worker's
-later rollouts of a song reuse them; the actor-by-actor sweeps before read the cache from disk, without). The earlier expert is `expert:search=every,cache=off`:
+later rollouts of a song reuse them; the actor-by-actor sweeps before read the cache from disk, without).
+The earlier expert is `expert:search=every,cache=off`:
 
     benchmarks/experts.py --split train --actors before=expert:search=every,cache=off \
         cold=expert warm=expert --json benchmarks/results/expert_speed_pool.json

@@ -32,11 +32,8 @@ CHAINS = ("last", "best")  # what the gated search's next aimed correction build
 ORDERS = {"wins": (4, 2, 9, 3, 1, 10, 7, 8, 5, 6), "f1": (4, 3, 9, 1, 2, 10, 7, 8, 5, 6)}
 CANDIDATE_NAMES = ("tracked", "wrist +0.04", "wrist -0.04", "wrist +0.12", "wrist -0.12", "lateral +3 mm",
                    "lateral -3 mm", "lateral +7 mm", "lateral -7 mm", "deeper", "lift idle")  # `_candidates`' order
-# The gated search's defaults since the evening of 2026-12-20: 4 chained aimed corrections, no hold, and the search
-# going on while a planned due key is up. Under sleep, whole pool, each song by every actor in turn, against the default
-# before (`expert:aimed=2,hold=on,miss_patience=3`): +0.0059 +- 0.0013 F1 paired (better on 100 of 150) for 1.38x its
-# CPU, -0.0031 +- 0.0019 against search="every" at 0.46x its CPU (expert_pool150_interleaved_zen4.json); 0.809
-# against 0.782 with the little fingers disabled (expert_id_4fingers_sleep_zen4.json).
+# The gated search's defaults since the evening of 2026-12-20 (before: `expert:aimed=2,hold=on,miss_patience=3`;
+# the measurements are in `OneStepRefiner`'s docstring).
 GATED_AIMED = 4  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
 MISS_PATIENCE = 99  # the same while a planned due key is still up: the search goes on to its budget
@@ -53,7 +50,7 @@ class SearchSettings:
 
     search: str = "gated"  # or "every": every correction at every step (the expert's earlier search)
     budget: int = 8  # corrections the gated search tries at most per step
-    hold: bool = False  # the gated search keeps a settled hand's best correction in its later trials
+    hold: bool = False  # on: the gated search keeps a settled hand's best correction in its later trials
     firm: float = FINE_SHAPING  # a press this firm and clean settles its hand (see `_settled`)
     patience: int = PATIENCE  # corrections in a row that improve no unsettled hand end the search
     miss_patience: int | None = MISS_PATIENCE  # the same while a planned due key is still up (None: patience)
@@ -108,8 +105,9 @@ class OneStepRefiner:
     The defaults now, `aimed=4,hold=off,miss_patience=99`, play like search="every" (-0.0031 +- 0.0019 on
     the 150-song pool under sleep, paired, 0.809 against its 0.806 with the little fingers disabled) for
     1.38x the earlier default's CPU, 0.46x search="every"'s (median per-song ratios, each song played by
-    every actor in turn): the chained aimed corrections are what the earlier default lacked
-    (benchmarks/results/expert_pool150_interleaved_zen4.json, expert_id_4fingers_sleep_zen4.json).
+    every actor in turn; +0.0059 +- 0.0013 over the earlier default, better on 100 of 150): the chained
+    aimed corrections are what the earlier default lacked (benchmarks/results/expert_pool150_interleaved_zen4.json,
+    expert_id_4fingers_sleep_zen4.json).
     """
 
     def __init__(self, scene: Scene, settings: SearchSettings = SearchSettings()) -> None:
