@@ -11,6 +11,8 @@ the learning curve, acting as the config and `--set` say), then
 scores the checkpoint on the in-distribution and out-of-distribution splits. Results are written
 after every arm to benchmarks/results/data_recipe_12.json (a killed run resumes where it was), and
 drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for the whole pool).
+`--dataset ROOT` trains on an existing collection instead (the nested subset of its first `--songs`
+songs; one arm, which must be the collection's recipe), e.g. a 150-song collection for a 12-song run.
 Redraw a report's figure without running anything: `--plot-only`. `--partial` records, for each arm
 whose training has not reached `--steps` (a run in flight or stopped), its learning curve so far and
 the scores of its last checkpoint, marked `"complete": false`; the same command without it resumes.
@@ -48,10 +50,13 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
     checkpoint's scores on both splits."""
     from rp1m_bench.dataset import episodes_table
     from rp1m_bench.evaluation import score_splits
+    from rp1m_bench.music.splits import split_songs
 
     expert, rollouts, dart, transpose = ARMS[arm]
-    root = args.runs / arm / "rp1m"
+    root = arm_root(arm, args)
     table = episodes_table(root)
+    songs = split_songs("train", args.songs)
+    table = table[table["song_id"].isin(songs)]
     scores = score_splits(checkpoint, None, 0, args.workers)
     evals = [h for h in history if "eval_f1" in h]
     eval_steps = {h["step"] for h in evals}
@@ -60,7 +65,8 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
                     "episode_f1_mean": float(table["f1"].mean()),
                     "collect_wall_s": None if collect_s is None else round(collect_s, 1),
-                    "expert_cpu_s": round(expert_cpu_seconds(root), 1)},
+                    "expert_cpu_s": round(expert_cpu_seconds(root, songs), 1),
+                    **({"root": str(args.dataset), "collection_songs": collection_songs(root)} if args.dataset else {})},
         "train": {"batch_size": args.batch_size, **train},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in evals],
         # the training loss as logged (mean over the log interval) at each evaluation's step: how well the labels fit
@@ -71,19 +77,51 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
     }
 
 
+def arm_root(arm: str, args) -> Path:
+    """Returns the dataset an arm trains on: `--dataset`, or its own collection under `--runs`."""
+    return args.dataset if args.dataset else args.runs / arm / "rp1m"
+
+
+def collection_songs(root: Path) -> int:
+    from rp1m_bench.dataset.load import collection_info
+
+    return len(collection_info(root)["request"]["songs"])
+
+
+def check_dataset(arm: str, args) -> None:
+    """Exits unless `--dataset` was collected with `arm`'s recipe and holds the first `--songs` songs."""
+    from rp1m_bench.dataset.load import collection_info
+    from rp1m_bench.music.splits import split_songs
+
+    request = collection_info(args.dataset).get("request")
+    if request is None:
+        sys.exit(f"--dataset {args.dataset}: no finished collection there")
+    expert, rollouts, dart, transpose = ARMS[arm]
+    asked = {"expert": expert, "rollouts": rollouts, "dart_noise": dart, "transpose": transpose}
+    found = {k: request.get(k) for k in asked}
+    if found != asked:
+        sys.exit(f"--dataset {args.dataset} was collected with {found}, not arm {arm}'s {asked}")
+    missing = set(split_songs("train", args.songs)) - set(request["songs"])
+    if missing:
+        sys.exit(f"--dataset {args.dataset} lacks {len(missing)} of the first {args.songs} training songs")
+
+
 def run_arm(arm: str, args) -> dict:
     from rp1m_bench.dataset import collect
     from rp1m_bench.music.splits import split_songs
     from rp1m_bench.train import TrainSettings, train
 
     expert, rollouts, dart, transpose = ARMS[arm]
-    root = args.runs / arm / "rp1m"
+    root = arm_root(arm, args)
     started = time.perf_counter()
-    collected = collect(split_songs("train", args.songs), rollouts, expert, root=root, workers=args.workers,
-                        dart_noise=dart, transpose=transpose, progress=False)
-    if collected.errors:
-        raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
-    collect_s = time.perf_counter() - started
+    if args.dataset:
+        collect_s = None
+    else:
+        collected = collect(split_songs("train", args.songs), rollouts, expert, root=root, workers=args.workers,
+                            dart_noise=dart, transpose=transpose, progress=False)
+        if collected.errors:
+            raise RuntimeError(f"{arm}: collection failed: {collected.errors}")
+        collect_s = time.perf_counter() - started
     started = time.perf_counter()
     run = train(TrainSettings(policy=args.policy, songs=args.songs, steps=args.steps, seed=args.seed, root=root,
                               out=args.runs / arm / f"{args.policy}-s{args.seed}", eval_every=args.eval_every,
@@ -153,6 +191,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--runs", type=Path, default=REPO / "runs" / "data_recipe")
     parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "data_recipe_12.json")
+    parser.add_argument("--dataset", type=Path, default=None,
+                        help="train on this collection (its first --songs songs) instead of collecting")
     parser.add_argument("--plot-only", action="store_true", help="redraw --out's figure from its JSON")
     parser.add_argument("--partial", action="store_true",
                         help="record unfinished arms as they stand (curve so far, last checkpoint's scores)")
@@ -172,9 +212,14 @@ def main() -> None:
     if report["arms"] and trained != (args.policy, args.overrides):
         sys.exit(f"{args.out} holds {trained[0]} arms trained with overrides {trained[1]}; "
                  f"for {args.policy} with {args.overrides} use another --out and --runs")
+    if args.dataset:
+        if len(args.arms) != 1:
+            sys.exit("--dataset trains one arm: name the collection's recipe with --arms")
+        check_dataset(args.arms[0], args)
     report["settings"] = {"policy": args.policy, "overrides": args.overrides, "songs": args.songs,
                           "steps": args.steps, "seed": args.seed,
-                          "eval_every": args.eval_every, "eval_seed": 0, "arms": {a: ARMS[a] for a in args.arms}}
+                          "eval_every": args.eval_every, "eval_seed": 0,
+                          **({"dataset": str(args.dataset)} if args.dataset else {}), "arms": {a: ARMS[a] for a in args.arms}}
     for arm in args.arms:
         done = report["arms"].get(arm)
         if done and done["train"]["steps"] == args.steps and done.get("complete", True):

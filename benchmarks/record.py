@@ -40,7 +40,9 @@ def provenance() -> dict:
     }
 
 
-def expert_cpu_seconds(root: Path) -> float:
-    """Returns the CPU seconds a collection's song shards record (expert + simulation, per song)."""
+def expert_cpu_seconds(root: Path, songs=None) -> float:
+    """Returns the CPU seconds a collection's song shards record (expert + simulation, per song;
+    only `songs`' where given)."""
     shards = Path(root).with_name(Path(root).name + ".shards")
-    return sum(json.loads(p.read_text())["cpu_seconds"] for p in shards.glob("*/rp1m_shard.json"))
+    marks = [json.loads(p.read_text()) for p in shards.glob("*/rp1m_shard.json")]
+    return sum(m["cpu_seconds"] for m in marks if songs is None or m["song"] in set(songs))

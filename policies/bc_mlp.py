@@ -1,4 +1,7 @@
-"""BC-MLP: behaviour cloning with an MLP (3×512, LayerNorm, ELU), mean-squared error on actions."""
+"""BC-MLP: behaviour cloning with an MLP (3×512, LayerNorm, ELU), mean-squared error on actions.
+
+`goal_window` > 0 (not the paper's: 0 in its config) appends the goal in each hand's frame
+(`policies.hand_frame`) to the observation."""
 
 from __future__ import annotations
 
@@ -9,11 +12,13 @@ from torch import nn
 
 from policies.base import Policy
 from policies.config import PolicyConfig
+from policies.hand_frame import hand_frame_goal
 
 
 @dataclass(kw_only=True)
 class BCMLPConfig(PolicyConfig):
     hidden_dims: list[int]
+    goal_window: int = 0  # keys either side of each hand in its frame's goal features (0: none; older checkpoints)
 
 
 class BCMLP(Policy):
@@ -21,7 +26,9 @@ class BCMLP(Policy):
 
     def __init__(self, config: BCMLPConfig, obs_dim, action_dim, obs_normalizer, action_normalizer) -> None:
         super().__init__(config, obs_dim, action_dim, obs_normalizer, action_normalizer)
-        layers, width = [], obs_dim * config.n_obs_steps
+        self.hand_frame = hand_frame_goal(config.goal_window) if config.goal_window else None
+        extra = self.hand_frame.size if self.hand_frame is not None else 0
+        layers, width = [], (obs_dim + extra) * config.n_obs_steps
         for hidden in config.hidden_dims:
             layers += [nn.Linear(width, hidden), nn.LayerNorm(hidden), nn.ELU()]
             width = hidden
@@ -29,6 +36,8 @@ class BCMLP(Policy):
         self.net = nn.Sequential(*layers)
 
     def sample(self, obs: torch.Tensor, generator=None) -> torch.Tensor:
+        if self.hand_frame is not None:
+            obs = torch.cat([obs, self.hand_frame(self.obs_normalizer.unnormalize(obs))], dim=-1)
         return self.net(obs.flatten(1)).view(len(obs), self.config.horizon, self.action_dim)
 
     def compute_loss(self, obs, actions):

@@ -3,6 +3,7 @@ n_obs_steps: 1
 horizon: 1
 n_action_steps: 1
 hidden_dims: [512, 512, 512]
+goal_window: 0           # > 0: the goal in each hand's frame, this many keys either side (not the paper's)
 batch_size: 1024
 optimizer: adam
 lr: 1.0e-4

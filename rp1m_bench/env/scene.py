@@ -166,6 +166,17 @@ def set_solver_options(mjcf_model) -> None:
     mjcf_model.option.sleep_tolerance = SLEEP_TOLERANCE
 
 
+@functools.lru_cache(maxsize=1)
+def key_press_points() -> np.ndarray:
+    """Returns the 88 keys' press points at rest (88, 3), world coordinates: the keyboard runs along y."""
+    scene = build_scene()
+    data = mujoco.MjData(scene.model)
+    mujoco.mj_kinematics(scene.model, data)
+    points = data.geom_xpos[scene.key_geom] + scene.key_press_offset
+    points.flags.writeable = False
+    return points
+
+
 def build_scene() -> Scene:
     """Returns a freshly compiled scene (each environment owns its model)."""
     task = _build_mjcf()
