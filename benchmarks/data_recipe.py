@@ -65,7 +65,7 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
         "dataset": {"episodes": len(table), "frames": int(table["length"].sum()),
                     "episode_f1_mean": float(table["f1"].mean()),
                     "collect_wall_s": None if collect_s is None else round(collect_s, 1),
-                    "expert_cpu_s": round(expert_cpu_seconds(root, songs), 1),
+                    "expert_cpu_s": round(expert_cpu_seconds(root, songs), 1),  # the subset's songs' shards
                     **({"root": str(args.dataset), "collection_songs": collection_songs(root)} if args.dataset else {})},
         "train": {"batch_size": args.batch_size, **train},
         "id_f1_by_step": [{"step": h["step"], "f1": h["eval_f1"]} for h in evals],
@@ -89,19 +89,27 @@ def collection_songs(root: Path) -> int:
 
 
 def check_dataset(arm: str, args) -> None:
-    """Exits unless `--dataset` was collected with `arm`'s recipe and holds the first `--songs` songs."""
+    """Exits unless `--dataset` is a finished collection of `arm`'s recipe (the expert, rollouts, DART
+    noise and transposition, the seed `collect` defaults to, no DAgger round) that holds episodes of
+    each of the first `--songs` training songs."""
+    from dataclasses import asdict
+
+    from rp1m_bench.dataset import episodes_table
+    from rp1m_bench.dataset.collect import Request
     from rp1m_bench.dataset.load import collection_info
     from rp1m_bench.music.splits import split_songs
 
-    request = collection_info(args.dataset).get("request")
-    if request is None:
+    info = collection_info(args.dataset)
+    if "request" not in info:
         sys.exit(f"--dataset {args.dataset}: no finished collection there")
+    if info.get("errors"):
+        sys.exit(f"--dataset {args.dataset}: its collection failed on {len(info['errors'])} songs")
     expert, rollouts, dart, transpose = ARMS[arm]
-    asked = {"expert": expert, "rollouts": rollouts, "dart_noise": dart, "transpose": transpose}
-    found = {k: request.get(k) for k in asked}
-    if found != asked:
-        sys.exit(f"--dataset {args.dataset} was collected with {found}, not arm {arm}'s {asked}")
-    missing = set(split_songs("train", args.songs)) - set(request["songs"])
+    asked = asdict(Request([], rollouts, expert, 0, dart, transpose))
+    found = {k: v for k, v in info["request"].items() if k != "songs"}
+    if found != {k: v for k, v in asked.items() if k != "songs"}:
+        sys.exit(f"--dataset {args.dataset} was collected with {found}, not arm {arm}'s recipe {asked}")
+    missing = set(split_songs("train", args.songs)) - set(episodes_table(args.dataset)["song_id"])
     if missing:
         sys.exit(f"--dataset {args.dataset} lacks {len(missing)} of the first {args.songs} training songs")
 
@@ -208,10 +216,12 @@ def main() -> None:
     # the policy's config: a bad policy or --set key fails here, before any collection
     args.batch_size = make_config(args.policy, args.overrides).batch_size
     before = report.get("settings", {})
-    trained = (before.get("policy", "bc-mlp"), before.get("overrides", {}))
-    if report["arms"] and trained != (args.policy, args.overrides):
-        sys.exit(f"{args.out} holds {trained[0]} arms trained with overrides {trained[1]}; "
-                 f"for {args.policy} with {args.overrides} use another --out and --runs")
+    dataset = str(args.dataset) if args.dataset else None
+    trained = (before.get("policy", "bc-mlp"), before.get("overrides", {}), before.get("dataset"))
+    if report["arms"] and trained != (args.policy, args.overrides, dataset):
+        sys.exit(f"{args.out} holds {trained[0]} arms trained with overrides {trained[1]} on dataset "
+                 f"{trained[2] or 'of their own collections'}; for {args.policy} with {args.overrides} on "
+                 f"{dataset or 'their own'} use another --out and --runs")
     if args.dataset:
         if len(args.arms) != 1:
             sys.exit("--dataset trains one arm: name the collection's recipe with --arms")

@@ -41,8 +41,17 @@ def provenance() -> dict:
 
 
 def expert_cpu_seconds(root: Path, songs=None) -> float:
-    """Returns the CPU seconds a collection's song shards record (expert + simulation, per song;
-    only `songs`' where given)."""
+    """Returns the CPU seconds the song shards of a dataset's collection record (expert + simulation, per
+    song; only `songs`' where given); shards an earlier request left beside them are not counted."""
+    from rp1m_bench.dataset.collect import Request
+    from rp1m_bench.dataset.load import collection_info
+
     shards = Path(root).with_name(Path(root).name + ".shards")
-    marks = [json.loads(p.read_text()) for p in shards.glob("*/rp1m_shard.json")]
+    request = collection_info(root).get("request")
+    if request is None:  # no finished collection: every shard there
+        marks = [json.loads(p.read_text()) for p in shards.glob("*/rp1m_shard.json")]
+    else:
+        named = Request(**request)
+        paths = [shards / named.shard_name(s) / "rp1m_shard.json" for s in request["songs"]]
+        marks = [json.loads(p.read_text()) for p in paths if p.exists()]
     return sum(m["cpu_seconds"] for m in marks if songs is None or m["song"] in set(songs))

@@ -18,7 +18,14 @@ from policies.hand_frame import hand_frame_goal
 @dataclass(kw_only=True)
 class BCMLPConfig(PolicyConfig):
     hidden_dims: list[int]
-    goal_window: int = 0  # keys either side of each hand in its frame's goal features (0: none; older checkpoints)
+    # keys either side of each hand in its frame's goal features (0: none); a default, unlike the
+    # other fields, so that checkpoints saved before it existed still load
+    goal_window: int = 0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.goal_window < 0:
+            raise ValueError(f"goal_window must be 0 (off) or the keys either side of each hand, got {self.goal_window}")
 
 
 class BCMLP(Policy):

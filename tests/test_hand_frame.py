@@ -16,10 +16,11 @@ OBS = 1144
 W = 5
 
 
-def raw_obs(key_y, centres, due, step=0):
+def raw_obs(key_y, centres, due, step=0, down=()):
     """One raw policy observation: each hand's fingertips on the keys `centres`, keys `due` due
-    at goal step `step`."""
+    at goal step `step`, keys `down` pressed."""
     obs = torch.zeros(OBS)
+    obs[STATE_DIM + torch.tensor(list(down), dtype=torch.long)] = 1.0
     tips = torch.zeros(2, 5, 3)
     for hand, c in enumerate(centres):
         tips[hand, :, 1] = key_y[c] + torch.linspace(-0.01, 0.01, 5)
@@ -46,9 +47,15 @@ def test_due_keys_sit_at_their_offset_from_each_hand_and_move_with_it():
         assert pitch.argmax() == (60, 30)[hand] % 12
     shifted = frame(raw_obs(key_y, (61, 30), due={62, 27}, step=3))  # a semitone: another pitch class
     assert not torch.equal(shifted, a)
-    edge = frame(raw_obs(key_y, (1, 86), due=set()))
-    window = edge[: (LOOKAHEAD + 2) * (2 * W + 1)].view(LOOKAHEAD + 2, 2 * W + 1)
-    assert (window[:, : W - 1] == 0).all() and (window[:, W - 1 :] == -1).all()  # beyond the keyboard: 0
+    edge = frame(raw_obs(key_y, (1, 86), due=set(), down={3}))
+    rows = LOOKAHEAD + 2
+    low = edge[: rows * (2 * W + 1)].view(rows, 2 * W + 1)
+    high = edge[per_hand : per_hand + rows * (2 * W + 1)].view(rows, 2 * W + 1)
+    assert (low[:, : W - 1] == 0).all() and (high[:, W + 2 :] == 0).all()  # beyond the keyboard (88 keys): 0
+    assert (low[:LOOKAHEAD + 1, W - 1 :] == -1).all() and (high[:, : W + 2] == -1).all()
+    assert low[LOOKAHEAD + 1, W + 2] == 1.0 and (low[LOOKAHEAD + 1] == 1.0).sum() == 1  # key 3 down: the state row
+    offsets = edge[per_hand - 5 : per_hand]
+    torch.testing.assert_close(offsets, torch.linspace(-0.01, 0.01, 5) / WHITE_KEY_PITCH)
 
 
 def test_bc_mlp_with_the_hand_frame_learns_and_round_trips(tmp_path):
@@ -70,8 +77,16 @@ def test_bc_mlp_with_the_hand_frame_learns_and_round_trips(tmp_path):
         opt.step()
     policy.eval()
     assert float((policy.predict_action_chunk(obs) - actions).abs().mean()) < 0.05
+    with torch.no_grad():  # the network reads the observation and the hand frame of its raw values
+        torch.testing.assert_close(policy.sample(norm_obs),
+                                   policy.net(torch.cat([norm_obs, policy.hand_frame(obs)], -1).flatten(1))[:, None])
     save_policy(tmp_path / "ckpt", policy, training_songs=["a#0"])
     loaded, _ = load_policy(tmp_path / "ckpt", expect="bc-mlp")
     torch.testing.assert_close(policy.predict_action_chunk(obs), loaded.predict_action_chunk(obs), rtol=0, atol=0)
     with pytest.raises(ValueError, match="goal_window"):
-        hand_frame_goal(-1)
+        hand_frame_goal(0)
+    with pytest.raises(ValueError, match="goal_window"):
+        make_config("bc-mlp", {"goal_window": -1})
+    two = make_config("bc-mlp", {"hidden_dims": [16], "goal_window": W, "n_obs_steps": 2, "horizon": 2})
+    policy = make_policy("bc-mlp", two, Normalizer(low, high), Normalizer(-torch.ones(2), torch.ones(2)))
+    assert policy.predict_action_chunk(torch.cat([obs[:4], obs[4:8]], dim=1)).shape == (4, 1, 2)

@@ -75,6 +75,10 @@ def test_same_seed_same_result_and_resume_continues_exactly(world, tmp_path, mon
         train(settings(world, tmp_path / "c"))
     monkeypatch.setattr(bc.BCMLP, "compute_loss", real)
     assert json.loads((tmp_path / "c" / "checkpoint" / "training_state.json").read_text())["step"] == 20
+    saved = tmp_path / "c" / "checkpoint" / "policy.json"  # as saved before BC-MLP had goal_window: still resumes
+    meta = json.loads(saved.read_text())
+    del meta["config"]["goal_window"]
+    saved.write_text(json.dumps(meta))
     c = train(settings(world, tmp_path / "c"))
     assert c.resumed_from == 20 and c.step == 30
     wc = weights(c.out)

@@ -166,7 +166,12 @@ def _check_resumable(settings: TrainSettings, ckpt: Path, config, songs: list[st
     meta = read_meta(ckpt)
     if meta["policy"] != settings.policy:
         raise CheckpointError(f"{settings.out} holds a {meta['policy']!r} run, not {settings.policy!r}; use another --out")
-    same_config = meta["config"] == json.loads(json.dumps(config.to_json()))
+    # the saved config read back (a field added since it was saved takes its default) against this run's
+    try:
+        saved = json.loads(json.dumps(type(config).from_dict(meta["config"]).to_json()))
+    except (TypeError, ValueError):  # keys or values this code does not know
+        saved = None
+    same_config = saved == json.loads(json.dumps(config.to_json()))
     if not same_config or meta["training_songs"] != songs or meta["seed"] != settings.seed:
         raise CheckpointError(f"{settings.out} holds a run with other settings (config, songs or seed); use another --out")
     return meta
