@@ -13,6 +13,7 @@ import torch
 from torch import nn
 
 from rp1m_bench.env.observation import LOOKAHEAD, STATE_DIM
+from rp1m_bench.env.scene import key_press_points
 from rp1m_bench.music.goals import NUM_KEYS
 
 WHITE_KEY_PITCH = 0.0235  # m between white keys' centres, robopianist's piano (the offsets' unit)
@@ -56,6 +57,4 @@ class HandFrameGoal(nn.Module):
 
 def hand_frame_goal(window: int) -> HandFrameGoal:
     """Returns the features for `window` keys either side, on robopianist's keyboard."""
-    from rp1m_bench.env.scene import key_press_points
-
     return HandFrameGoal(window, torch.as_tensor(key_press_points()[:, 1].copy()))
