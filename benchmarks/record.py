@@ -54,4 +54,5 @@ def expert_cpu_seconds(root: Path, songs=None) -> float:
         named = Request(**request)
         paths = [shards / named.shard_name(s) / "rp1m_shard.json" for s in request["songs"]]
         marks = [json.loads(p.read_text()) for p in paths if p.exists()]
-    return sum(m["cpu_seconds"] for m in marks if songs is None or m["song"] in set(songs))
+    wanted = None if songs is None else set(songs)
+    return sum(m["cpu_seconds"] for m in marks if wanted is None or m["song"] in wanted)

@@ -10,14 +10,17 @@ it along the keyboard. A policy appends them to the normalized observation (`goa
 from __future__ import annotations
 
 import torch
+from robopianist.models.piano import piano_constants
 from torch import nn
 
-from rp1m_bench.env.observation import LOOKAHEAD, STATE_DIM
+from rp1m_bench.env.observation import LOOKAHEAD, STATE_DIM, observation_layout
 from rp1m_bench.env.scene import key_press_points
 from rp1m_bench.music.goals import NUM_KEYS
 
-WHITE_KEY_PITCH = 0.0235  # m between white keys' centres, robopianist's piano (the offsets' unit)
-_JOINTS = 46  # observation.state: 2 x 23 joint positions, then 2 x 5 fingertips x (x, y, z)
+# m between white keys' centres on robopianist's piano (the offsets' unit)
+WHITE_KEY_PITCH = piano_constants.WHITE_KEY_WIDTH + piano_constants.SPACING_BETWEEN_WHITE_KEYS
+# observation.state: both hands' joint positions, then 2 x 5 fingertips x (x, y, z)
+_JOINTS = sum(part.stop - part.start for name, part in observation_layout().items() if name.endswith("joints_pos"))
 
 
 class HandFrameGoal(nn.Module):
