@@ -7,7 +7,9 @@ from diffusers.training_utils import EMAModel
 from torch import nn
 
 from policies.config import PolicyConfig
+from policies.hand_frame import hand_frame_goal
 from policies.normalizer import Normalizer
+from rp1m_bench.env.observation import ENVIRONMENT_DIM, STATE_DIM
 
 
 def make_ema(parameters, power: float) -> EMAModel:
@@ -22,6 +24,8 @@ class Policy(nn.Module):
     Observations are (B, n_obs_steps, obs_dim), actions (B, horizon, action_dim). `horizon` actions
     start at the first observation step; the ones executed are `n_action_steps` from the current
     step on (Diffusion Policy's convention: with one observation step, all of the first 4 of 4).
+    With `goal_window` > 0 the networks read `inputs(obs)`: the observation and its hand-frame goal
+    features, `input_dim` wide.
     """
 
     name = "base"
@@ -33,6 +37,20 @@ class Policy(nn.Module):
         self.obs_dim, self.action_dim = obs_dim, action_dim
         self.obs_normalizer = obs_normalizer
         self.action_normalizer = action_normalizer
+        self.hand_frame = None
+        if config.goal_window:
+            if obs_dim != STATE_DIM + ENVIRONMENT_DIM:
+                raise ValueError(f"goal_window needs the {STATE_DIM + ENVIRONMENT_DIM}-dim piano observation, "
+                                 f"got {obs_dim} dims")
+            self.hand_frame = hand_frame_goal(config.goal_window)
+        self.input_dim = obs_dim + (self.hand_frame.size if self.hand_frame is not None else 0)
+
+    def inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        """Returns normalized observations (..., obs_dim) with the hand-frame features of their raw
+        values appended (..., input_dim): what the networks read."""
+        if self.hand_frame is None:
+            return obs
+        return torch.cat([obs, self.hand_frame(self.obs_normalizer.unnormalize(obs))], dim=-1)
 
     # -- training ---------------------------------------------------------------------------
 

@@ -46,7 +46,7 @@ class BeT(Policy):
         c = config
         self.register_buffer("centers", torch.zeros(c.n_bins, action_dim))
         self.register_buffer("fitted", torch.zeros((), dtype=torch.bool))
-        self.embed = nn.Linear(obs_dim, c.n_embd)
+        self.embed = nn.Linear(self.input_dim, c.n_embd)
         self.pos = nn.Parameter(torch.zeros(1, c.n_obs_steps, c.n_embd))
         self.drop = nn.Dropout(c.dropout)
         layer = nn.TransformerEncoderLayer(
@@ -80,7 +80,7 @@ class BeT(Policy):
 
     def _forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         t = obs.shape[1]
-        x = self.drop(self.embed(obs) + self.pos[:, :t])
+        x = self.drop(self.embed(self.inputs(obs)) + self.pos[:, :t])
         x = self.ln(self.gpt(x, mask=self.mask[:t, :t], is_causal=True))
         out = self.head(x)
         k = self.config.n_bins

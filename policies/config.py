@@ -27,6 +27,10 @@ class PolicyConfig:
     lr_warmup_steps: int
     lr_scheduler: str  # any name diffusers.optimization.get_scheduler knows (cosine, ...)
     ema_power: float  # > 0: keep an EMA of the weights for acting (Diffusion Policy's 0.75)
+    # keys either side of each hand in the hand-frame goal features appended to the observation
+    # (`policies.hand_frame`; 0: none, the paper's); a default, unlike the other fields, so that
+    # checkpoints saved before it existed still load
+    goal_window: int = 0
 
     def __post_init__(self) -> None:
         if self.optimizer not in ("adam", "adamw"):
@@ -36,6 +40,8 @@ class PolicyConfig:
                 f"n_action_steps={self.n_action_steps} must be between 1 and horizon - n_obs_steps + 1 "
                 f"= {self.horizon - self.n_obs_steps + 1}"
             )
+        if self.goal_window < 0:
+            raise ValueError(f"goal_window must be 0 (off) or the keys either side of each hand, got {self.goal_window}")
         self.betas = tuple(self.betas)
 
     def to_json(self) -> dict[str, Any]:

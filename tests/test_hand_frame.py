@@ -90,3 +90,60 @@ def test_bc_mlp_with_the_hand_frame_learns_and_round_trips(tmp_path):
     two = make_config("bc-mlp", {"hidden_dims": [16], "goal_window": W, "n_obs_steps": 2, "horizon": 2})
     policy = make_policy("bc-mlp", two, Normalizer(low, high), Normalizer(-torch.ones(2), torch.ones(2)))
     assert policy.predict_action_chunk(torch.cat([obs[:4], obs[4:8]], dim=1)).shape == (4, 1, 2)
+
+
+class _Zeros(torch.nn.Module):
+    def __init__(self, size):
+        super().__init__()
+        self.size = size
+
+    def forward(self, raw):
+        return raw.new_zeros(*raw.shape[:-1], self.size)
+
+
+@pytest.mark.parametrize("name, small", [
+    ("bet", {"n_layer": 1, "n_head": 2, "n_embd": 16, "n_bins": 4, "n_obs_steps": 2, "horizon": 2}),
+    ("dp-u", {"down_dims": [16, 32], "diffusion_step_embed_dim": 16, "kernel_size": 3, "n_groups": 4}),
+    ("dp-t", {"n_layer": 1, "n_head": 2, "n_emb": 16}),
+])
+def test_every_policy_reads_the_hand_frame(name, small, tmp_path):
+    """BeT, DP-U and DP-T take the option too: their networks are input_dim wide, train and act on
+    the features (zeroing them changes the loss and the actions) and round-trip through checkpoints."""
+    torch.manual_seed(0)
+    config = make_config(name, {**small, "goal_window": W})
+    key_y = torch.as_tensor(key_press_points()[:, 1].copy())
+    obs = torch.stack([torch.stack([raw_obs(key_y, (c + s, 30), due={c + 1}) for s in range(config.n_obs_steps)])
+                       for c in range(40, 48)])
+    low, high = obs.flatten(0, 1).min(0).values - 1, obs.flatten(0, 1).max(0).values + 1
+    policy = make_policy(name, config, Normalizer(low, high), Normalizer(-torch.ones(2), torch.ones(2)))
+    assert policy.input_dim == OBS + policy.hand_frame.size
+    actions = torch.rand(len(obs), config.horizon, 2) * 2 - 1
+    policy.fit_data(actions.reshape(-1, 2), torch.Generator().manual_seed(0))
+    norm_obs = policy.obs_normalizer(obs)
+
+    def outputs():
+        torch.manual_seed(1)
+        loss, _ = policy.compute_loss(norm_obs, actions)
+        policy.eval()
+        chunk = policy.predict_action_chunk(obs, torch.Generator().manual_seed(2))
+        policy.train()
+        return loss.detach(), chunk
+
+    loss, chunk = outputs()
+    assert chunk.shape == (len(obs), config.n_action_steps, 2)
+    features = policy.hand_frame
+    policy.hand_frame = _Zeros(features.size)
+    blind_loss, blind_chunk = outputs()
+    policy.hand_frame = features
+    assert not torch.equal(loss, blind_loss) and not torch.equal(chunk, blind_chunk)  # same seeds: equal if unread
+    save_policy(tmp_path / "ckpt", policy, training_songs=["a#0"])
+    loaded, _ = load_policy(tmp_path / "ckpt", expect=name)
+    policy.eval()
+    torch.testing.assert_close(policy.predict_action_chunk(obs, torch.Generator().manual_seed(2)),
+                               loaded.predict_action_chunk(obs, torch.Generator().manual_seed(2)), rtol=0, atol=0)
+
+
+def test_the_hand_frame_needs_the_piano_observation():
+    config = make_config("dp-t", {"n_layer": 1, "n_head": 2, "n_emb": 16, "goal_window": W})
+    with pytest.raises(ValueError, match="goal_window needs the 1144-dim"):
+        make_policy("dp-t", config, Normalizer(-torch.ones(12), torch.ones(12)), Normalizer(-torch.ones(2), torch.ones(2)))

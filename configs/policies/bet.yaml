@@ -20,4 +20,5 @@ grad_clip_norm: 0.0      # 0: no clipping
 lr_warmup_steps: 0
 lr_scheduler: constant
 ema_power: 0.0           # no EMA
+goal_window: 0           # > 0: the goal in each hand's frame, this many keys either side (not the paper's)
 temperature: 1.0         # of the bin distribution when acting

@@ -14,6 +14,7 @@ clip_sample: true
 inference: ddpm
 inference_steps: 100
 ema_power: 0.75
+goal_window: 0           # > 0: the goal in each hand's frame, this many keys either side (not the paper's)
 batch_size: 1024
 optimizer: adamw
 lr: 1.0e-3

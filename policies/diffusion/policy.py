@@ -64,7 +64,7 @@ class DiffusionPolicy(Policy):
         raise NotImplementedError
 
     def condition(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs
+        return self.inputs(obs)
 
     def set_inference(self, mode: str, steps: int | None = None) -> None:
         """Chooses how `sample` denoises: `ddpm` (all training steps) or `ddim` with `steps` steps."""
@@ -113,11 +113,11 @@ class DPU(DiffusionPolicy):
 
     def build_net(self):
         c = self.config
-        return ConditionalUnet1D(self.action_dim, self.obs_dim * c.n_obs_steps, c.diffusion_step_embed_dim,
+        return ConditionalUnet1D(self.action_dim, self.input_dim * c.n_obs_steps, c.diffusion_step_embed_dim,
                                  c.down_dims, c.kernel_size, c.n_groups)
 
     def condition(self, obs):
-        return obs.flatten(1)  # global condition: the stacked observations
+        return self.inputs(obs).flatten(1)  # global condition: the stacked observations
 
     def denoiser(self, obs):
         if self.training:
@@ -131,7 +131,7 @@ class DPT(DiffusionPolicy):
 
     def build_net(self):
         c = self.config
-        return TransformerForDiffusion(self.action_dim, self.obs_dim, c.horizon, c.n_obs_steps, c.n_layer,
+        return TransformerForDiffusion(self.action_dim, self.input_dim, c.horizon, c.n_obs_steps, c.n_layer,
                                        c.n_head, c.n_emb, c.p_drop_emb, c.p_drop_attn)
 
     def parameter_groups(self):
