@@ -43,6 +43,18 @@ def test_honest_submission_verifies(world, tmp_path):
     assert measured["in_distribution"]["f1"] == pytest.approx(data["results"]["in_distribution"]["f1"], abs=1e-9)
 
 
+def test_submit_refuses_what_the_schema_would_before_scoring(world, monkeypatch):
+    from rp1m_bench.errors import Rp1mError
+    from rp1m_bench.evaluation import submission
+
+    def no_scoring(*args, **kwargs):
+        raise AssertionError("scored a submission the schema refuses")
+
+    monkeypatch.setattr(submission, "score_splits", no_scoring)
+    with pytest.raises(Rp1mError, match="schema.json at method: .* is too long"):
+        make_submission(world["checkpoint"].parent, method="x" * 101, workers=1, progress=False)
+
+
 def _off(value: float, by: float) -> float:
     """Returns a score `by` away from value, inside [0, 1]."""
     return value + by if value + by <= 1.0 else value - by

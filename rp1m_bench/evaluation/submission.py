@@ -8,9 +8,12 @@ anyone; the leaderboard page shows only what a record measured."""
 from __future__ import annotations
 
 import hashlib
+import json
 import subprocess
 from datetime import datetime, timezone
 from pathlib import Path
+
+import jsonschema
 
 import rp1m_bench
 from policies.checkpoint import META_FILE, MODEL_FILE, checkpoint_folder, read_meta
@@ -46,6 +49,23 @@ def git_version() -> str | None:
         return None
 
 
+def schema_path() -> Path:
+    return Path(__file__).resolve().parents[2] / "leaderboard" / "schema.json"
+
+
+def schema_violation(data: dict, scored: bool = True) -> str | None:
+    """Returns a submission's first violation of `leaderboard/schema.json` ("where: what"), or
+    None; `scored=False` checks everything but the results (before scoring)."""
+    schema = json.loads(schema_path().read_text())
+    if not scored:
+        schema["required"] = [key for key in schema["required"] if key != "results"]
+        data = {key: value for key, value in data.items() if key != "results"}
+    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(data), key=lambda e: list(e.path))
+    if not errors:
+        return None
+    return f"{'/'.join(map(str, errors[0].path)) or '(top level)'}: {errors[0].message}"
+
+
 def make_submission(checkpoint: Path, method: str | None = None, inference: str | None = None,
                     workers: int | None = None, progress: bool = True, results: dict | None = None) -> dict:
     """Returns a submission for a trained checkpoint, with scores from the shared evaluator at the
@@ -53,10 +73,11 @@ def make_submission(checkpoint: Path, method: str | None = None, inference: str 
     content hash, training seed) is copied from its hash-covered policy.json.
 
     `results` (what `score_splits` returned for this checkpoint and inference at EVAL_SEED) saves scoring again.
+    A submission the schema would refuse (a method over 100 characters, ...) is an error before scoring.
     """
     folder = checkpoint_folder(checkpoint)
     meta = read_meta(folder)
-    return {
+    data = {
         "schema": SCHEMA_ID,
         "method": method or f"{meta['policy']} ({len(meta.get('training_songs', []))} songs)",
         "policy": meta["policy"],
@@ -68,8 +89,16 @@ def make_submission(checkpoint: Path, method: str | None = None, inference: str 
         "seeds": {"train": int(meta.get("seed", 0)), "eval": EVAL_SEED},
         "inference": inference,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "results": results or score_splits(folder, inference, EVAL_SEED, workers, progress),
     }
+    _check_schema(data, folder, scored=False)
+    data["results"] = results or score_splits(folder, inference, EVAL_SEED, workers, progress)
+    _check_schema(data, folder)
+    return data
+
+
+def _check_schema(data: dict, folder: Path, scored: bool = True) -> None:
+    if problem := schema_violation(data, scored):
+        raise Rp1mError(f"submission for {folder} would break leaderboard/schema.json at {problem}")
 
 
 def file_sha256(path: Path) -> str:

@@ -19,14 +19,19 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import jsonschema
 from safetensors import safe_open
 
 from policies.checkpoint import MODEL_FILE, checkpoint_folder, read_meta
 from rp1m_bench.atomic import write_file
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
-from rp1m_bench.evaluation.submission import EVAL_SEED, checkpoint_sha256, file_sha256, verification_record
+from rp1m_bench.evaluation.submission import (
+    EVAL_SEED,
+    checkpoint_sha256,
+    file_sha256,
+    schema_violation,
+    verification_record,
+)
 from rp1m_bench.music.splits import split_songs
 
 # An honest re-score on another CPU (Intel Xeon -> AMD EPYC) moved split means by up to 0.0081 and
@@ -39,21 +44,14 @@ class VerificationError(Rp1mError):
     """A submission that does not hold up; the message says why."""
 
 
-def schema_path() -> Path:
-    return Path(__file__).resolve().parents[2] / "leaderboard" / "schema.json"
-
-
 def read_submission(path: Path) -> dict:
     """Returns a submission's JSON after checking it against the schema (nothing in it is executed)."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError) as exc:
         raise VerificationError(f"{path}: not a readable JSON file ({exc})") from None
-    schema = json.loads(schema_path().read_text())
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(data), key=lambda e: list(e.path))
-    if errors:
-        where = "/".join(map(str, errors[0].path)) or "(top level)"
-        raise VerificationError(f"{path}: schema violation at {where}: {errors[0].message}")
+    if problem := schema_violation(data):
+        raise VerificationError(f"{path}: schema violation at {problem}")
     return data
 
 
