@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from policies import REGISTRY
+from policies import REGISTRY, make_config
 from rp1m_bench.actors import FLOORS
 from rp1m_bench.atomic import write_file
 from rp1m_bench.config import locked, read_yaml
@@ -64,7 +64,8 @@ class Budget:
 
 
 def load_budgets(path: Path) -> dict[str, Budget]:
-    """Reads per-policy training budgets (YAML: policy -> steps, batch_size, seeds, overrides)."""
+    """Reads per-policy training budgets (YAML: policy -> steps, batch_size, seeds, overrides); the
+    overrides are checked against the policy's config here, before any cell trains."""
     data = read_yaml(path) or {}
     if not isinstance(data, dict):
         raise Rp1mError(f"{path}: expected a mapping of policy name -> budget, got {type(data).__name__}")
@@ -74,7 +75,8 @@ def load_budgets(path: Path) -> dict[str, Budget]:
             raise Rp1mError(f"{path}: unknown policy {policy!r}; known: {sorted(REGISTRY)}")
         try:
             budgets[policy] = locked(Budget, budget or {}, "budget", coerce=False)
-        except ValueError as exc:
+            make_config(policy, budgets[policy].overrides)
+        except (ValueError, KeyError, TypeError) as exc:
             raise Rp1mError(f"{path}: {policy}: {exc}") from None
     return budgets
 

@@ -229,10 +229,20 @@ def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
     again = benchmark.run_grid(one_seed)["rows"]  # seed 0 only, a finished cell: the table still has both floors
     assert {r["seeds"] for r in again if r["policy"] in ("none", "random")} == {2}
     for text, problem in (("bc-mlp: {step: 2}", "unknown budget keys ['step']"), ("dp-x: {steps: 2}", "unknown policy 'dp-x'"),
-                          ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3")):
+                          ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3"),
+                          ("bc-mlp: {overrides: {goal_windw: 12}}", "bc-mlp: "),
+                          ("dp-t: {overrides: {goal_window: -1}}", "dp-t: goal_window must be 0")):
         path.write_text(text)
         with pytest.raises(Rp1mError, match=re.escape(problem)):
             benchmark.load_budgets(path)
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).parents[1] / "configs").glob("grid_*.yaml")),
+                         ids=lambda p: p.name)
+def test_the_committed_budgets_files_load(path):
+    from rp1m_bench import benchmark
+
+    assert benchmark.load_budgets(path)
 
 
 def test_the_tables_budget_lines_say_which_song_counts_have_how_many_seeds():

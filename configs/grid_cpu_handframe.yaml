@@ -1,0 +1,25 @@
+# Training budgets for the table with BC-MLP's best measured recipe (not yet run as a table): the goal in
+# each hand's frame (goal_window 12), two observation steps, lr 1e-3 with a cosine decay after 500
+# warm-up steps, on a 150-song collection with 8 DART rollouts per song (5% executed noise). At 150 songs,
+# 20k x 1024 of it gave ID 0.510 / OOD 0.242 (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
+# 0.278 / 0.134 without the hand frame on the same frames; it was still rising (0.498 at 15k), so the table
+# trains 30k. Measured speed: 5,840 samples/s on one AMD EPYC (family 25) core in fp32, so a cell takes
+# about 90 min per core there and the 10 BC-MLP cells about 15 CPU-hours. BeT and DP-T keep the paper's
+# inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
+# A new results folder: the table refuses cells of two datasets. Regenerate with:
+#   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8/dart-k8/rp1m
+#   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8/dart-k8/rp1m --no-collect \
+#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid_handframe
+bc-mlp:
+  steps: 30000
+  seeds: [0, 1]
+  overrides: {lr: 1.0e-3, lr_scheduler: cosine, lr_warmup_steps: 500, n_obs_steps: 2, horizon: 2, goal_window: 12}
+bet:
+  steps: 2000
+  batch_size: 512
+  seeds: [0]
+dp-t:
+  steps: 2000
+  batch_size: 1024
+  seeds: [0]
+  overrides: {lr_warmup_steps: 200}   # the config's 1,000 would be half of this run
