@@ -2,9 +2,11 @@
 # each hand's frame (goal_window 12), two observation steps, lr 1e-3 with a cosine decay after 500
 # warm-up steps, on a 150-song collection with 8 DART rollouts per song (5% executed noise). At 150 songs,
 # 20k x 1024 of it gave ID 0.510 / OOD 0.242 (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
-# 0.278 / 0.134 without the hand frame on the same frames; it was still rising (0.498 at 15k), so the table
-# trains 30k. Measured speed: 5,840 samples/s on one AMD EPYC (family 25) core in fp32, so a cell takes
-# about 90 min per core there and the 10 BC-MLP cells about 15 CPU-hours. BeT and DP-T keep the paper's
+# 0.278 / 0.134 without the hand frame on the same frames (bc_obs2_150_k8_sleep.json). Its curve was still
+# rising (0.498 at 15k, under a cosine decay over 20k), so the table trains 30k, a guess that a longer decay
+# pays, not a measurement. Measured speed: 5,840 samples/s on one AMD EPYC (family 25) core in fp32 (two
+# runs side by side on the two cores), so a cell's training takes about 90 min per core there (plus scoring
+# both splits) and the 10 BC-MLP cells about 15 CPU-hours. BeT and DP-T keep the paper's
 # inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8/dart-k8/rp1m

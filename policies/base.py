@@ -40,8 +40,8 @@ class Policy(nn.Module):
         self.hand_frame = None
         if config.goal_window:
             if obs_dim != STATE_DIM + ENVIRONMENT_DIM:
-                raise ValueError(f"goal_window needs the {STATE_DIM + ENVIRONMENT_DIM}-dim piano observation, "
-                                 f"got {obs_dim} dims")
+                raise ValueError(f"{self.name}: goal_window={config.goal_window} needs the "
+                                 f"{STATE_DIM + ENVIRONMENT_DIM}-dim piano observation, got {obs_dim} dims")
             self.hand_frame = hand_frame_goal(config.goal_window)
         self.input_dim = obs_dim + (self.hand_frame.size if self.hand_frame is not None else 0)
 

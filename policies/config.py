@@ -13,7 +13,8 @@ from rp1m_bench.config import configs_dir, locked, read_yaml
 @dataclass(kw_only=True)
 class PolicyConfig:
     """What every policy has: its horizons and its optimiser. The values are in
-    configs/policies/<name>.yaml (or a checkpoint's policy.json), never defaults here."""
+    configs/policies/<name>.yaml (or a checkpoint's policy.json), never defaults here (but for
+    `goal_window`, which checkpoints saved before it existed lack)."""
 
     n_obs_steps: int  # observations in, ending now
     horizon: int  # actions predicted, starting at the first observation step

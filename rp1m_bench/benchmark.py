@@ -76,7 +76,7 @@ def load_budgets(path: Path) -> dict[str, Budget]:
         try:
             budgets[policy] = locked(Budget, budget or {}, "budget", coerce=False)
             make_config(policy, budgets[policy].overrides)
-        except (ValueError, KeyError, TypeError) as exc:
+        except ValueError as exc:
             raise Rp1mError(f"{path}: {policy}: {exc}") from None
     return budgets
 

@@ -145,5 +145,5 @@ def test_every_policy_reads_the_hand_frame(name, small, tmp_path):
 
 def test_the_hand_frame_needs_the_piano_observation():
     config = make_config("dp-t", {"n_layer": 1, "n_head": 2, "n_emb": 16, "goal_window": W})
-    with pytest.raises(ValueError, match="goal_window needs the 1144-dim"):
+    with pytest.raises(ValueError, match="dp-t: goal_window=5 needs the 1144-dim"):
         make_policy("dp-t", config, Normalizer(-torch.ones(12), torch.ones(12)), Normalizer(-torch.ones(2), torch.ones(2)))

@@ -230,7 +230,7 @@ def test_grid_budgets_per_policy_from_one_file(world, tmp_path):
     assert {r["seeds"] for r in again if r["policy"] in ("none", "random")} == {2}
     for text, problem in (("bc-mlp: {step: 2}", "unknown budget keys ['step']"), ("dp-x: {steps: 2}", "unknown policy 'dp-x'"),
                           ("[1, 2]", "expected a mapping"), ("bet: {seeds: 3}", "bet: bad seeds 3"),
-                          ("bc-mlp: {overrides: {goal_windw: 12}}", "bc-mlp: "),
+                          ("bc-mlp: {overrides: {goal_windw: 12}}", "bc-mlp: unknown bc-mlp config keys ['goal_windw']"),
                           ("dp-t: {overrides: {goal_window: -1}}", "dp-t: goal_window must be 0")):
         path.write_text(text)
         with pytest.raises(Rp1mError, match=re.escape(problem)):
