@@ -14,7 +14,8 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def provenance() -> dict:
-    """Returns the git commit (and whether the tree had uncommitted changes), the machine, the date."""
+    """Returns the git commit (and whether the tree had uncommitted changes), the machine, the MuJoCo
+    release that ran (it decides the physics), the date."""
 
     def git(*args: str) -> str | None:
         try:
@@ -36,8 +37,17 @@ def provenance() -> dict:
         "dirty": bool(status) if status is not None else None,
         "machine": {"cpu": cpu, **kind, "cores": os.cpu_count(), "python": platform.python_version(),
                     "system": platform.platform()},
+        "mujoco": _mujoco_version(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
+
+
+def _mujoco_version() -> str | None:
+    try:
+        import mujoco
+    except ImportError:
+        return None
+    return mujoco.__version__
 
 
 def expert_cpu_seconds(root: Path, songs=None) -> float:

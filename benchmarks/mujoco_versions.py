@@ -1,0 +1,152 @@
+"""The training-free expert under two MuJoCo releases, side by side: F1 and CPU per song.
+
+Usage: .venv/bin/python benchmarks/mujoco_versions.py [--versions 4.0.1 4.1.0] [--split train]
+       [--subset N] [--json benchmarks/results/mujoco_versions.json] [--plot out.png]
+
+The physics decides the scores (README, the pinned MuJoCo), and MuJoCo 4.1.0's release notes claim
+~2.2x faster stepping on the Shadow Hand. This measures what a release does to this benchmark's
+expert: one `benchmarks/experts.py` run per release (`cold=expert warm=expert`, one worker each,
+every song in the same order), all releases at once, one per core, so that the virtual machine's
+drifting speed reaches each alike. A release other than the installed one is installed with pip
+into `runs/mujoco/<version>` (mujoco, mujoco-core and the dm-control built for it, no other
+dependency) and put first on that run's PYTHONPATH. Reported per release: experts.py's summary
+(F1, CPU-s per 550-step chunk of a song's first rollout and of its later ones); paired with the
+first release, per song: the F1 difference of the later rollout, how many songs scored the same
+bits, and the median ratio of CPU-seconds. Each run resumes as experts.py does, so a killed run
+loses only the songs in flight.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from record import REPO, provenance  # noqa: E402
+
+from rp1m_bench.atomic import write_file
+
+DM_CONTROL = {"4.0.1": "1.0.52", "4.1.0": "1.0.53", "4.2.0": "1.0.54"}  # the dm-control built for each
+
+
+def installed() -> str:
+    import mujoco
+
+    return mujoco.__version__
+
+
+def overlay(version: str) -> Path | None:
+    """Returns the folder holding `version` (None: the installed release), installing it first."""
+    if version == installed():
+        return None
+    if version not in DM_CONTROL:
+        raise SystemExit(f"no dm-control known for mujoco {version}; known: {', '.join(DM_CONTROL)}")
+    target = REPO / "runs" / "mujoco" / version
+    if not (target / "mujoco").exists():
+        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
+                        f"mujoco=={version}", f"mujoco-core=={version}", f"dm-control=={DM_CONTROL[version]}"],
+                       check=True)
+    return target
+
+
+def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
+    """Runs experts.py under every release at once; returns each release's result file."""
+    procs, files = [], {}
+    for version in versions:
+        path = overlay(version)
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        if path:
+            env["PYTHONPATH"] = os.pathsep.join([str(path), str(REPO), env.get("PYTHONPATH", "")])
+        files[version] = out_dir / f"experts_{version}.json"
+        cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split, "--workers", "1",
+               "--actors", "cold=expert", "warm=expert", "--json", str(files[version])]
+        if args.subset:
+            cmd += ["--subset", str(args.subset)]
+        log = open(out_dir / f"experts_{version}.log", "a")
+        procs.append((version, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
+    for version, proc in procs:
+        if proc.wait() != 0:
+            raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/experts_{version}.log")
+    return files
+
+
+def compare(files: dict[str, Path]) -> dict:
+    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    first = next(iter(runs))
+    summary = {v: {"mujoco": run.get("mujoco"), "summary": run["summary"], "commit": run["commit"],
+                   "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
+    ref = {r["song"]: r for r in runs[first]["songs"]["warm"]}
+    paired = {}
+    for version, run in list(runs.items())[1:]:
+        rows = [(r, ref[r["song"]]) for r in run["songs"]["warm"] if r["song"] in ref and "error" not in r]
+        diff = np.array([a["f1"] - b["f1"] for a, b in rows])
+        paired[version] = {
+            "songs": len(rows), "identical_f1": int(np.sum(diff == 0)),
+            "mean_f1_diff": float(diff.mean()), "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))),
+            "cpu_ratio_median": {label: float(np.median([a["cpu_seconds"] / b["cpu_seconds"] for a, b in pairs]))
+                                 for label, pairs in (("warm", rows), ("cold", _pairs(run, runs[first], "cold")))},
+        }
+    return {"per_version": summary, "paired_with_" + first: paired}
+
+
+def _pairs(run, reference, label):
+    ref = {r["song"]: r for r in reference["songs"][label]}
+    return [(r, ref[r["song"]]) for r in run["songs"][label] if r["song"] in ref and "error" not in r]
+
+
+def plot(files: dict[str, Path], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    first, *others = runs
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
+    ref = {r["song"]: r for r in runs[first]["songs"]["warm"]}
+    for version in others:
+        rows = [(r, ref[r["song"]]) for r in runs[version]["songs"]["warm"] if r["song"] in ref]
+        cpu = lambda r: r["cpu_seconds"] * 550 / r["steps"]  # noqa: E731
+        ax.scatter([cpu(b) for _, b in rows], [cpu(a) for a, _ in rows], s=9, label=f"mujoco {version}")
+        bx.scatter([b["f1"] for _, b in rows], [a["f1"] for a, _ in rows], s=9, label=f"mujoco {version}")
+    top = max(ax.get_xlim()[1], ax.get_ylim()[1])
+    ax.plot([0, top], [0, top], "k:", lw=1)
+    ax.axhline(5.0, color="k", ls="--", lw=0.8)
+    ax.set(xlabel=f"CPU-s per chunk, mujoco {first}", ylabel="CPU-s per chunk", title="later rollouts, per song")
+    bx.plot([0.3, 1], [0.3, 1], "k:", lw=1)
+    bx.set(xlabel=f"F1, mujoco {first}", ylabel="F1", title="later rollouts, per song")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--versions", nargs="+", default=["4.0.1", "4.1.0"])
+    parser.add_argument("--split", default="train")
+    parser.add_argument("--subset", type=int, default=None)
+    parser.add_argument("--json", type=Path, default=REPO / "benchmarks/results/mujoco_versions.json")
+    parser.add_argument("--plot", type=Path)
+    args = parser.parse_args()
+    out_dir = REPO / "runs" / "benchmarks" / args.json.stem
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = run_all(args.versions, args, out_dir)
+    result = {"settings": {"versions": args.versions, "split": args.split, "subset": args.subset,
+                           "actors": {"cold": "expert", "warm": "expert"}, "workers_per_version": 1,
+                           "schedule": "one experts.py run per release, all at once"},
+              **compare(files), "provenance": provenance()}
+    write_file(args.json, json.dumps(result, indent=1))
+    if args.plot:
+        plot(files, args.plot)
+    print(json.dumps({k: v for k, v in result.items() if k.startswith("paired")}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
