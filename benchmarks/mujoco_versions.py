@@ -13,7 +13,8 @@ dependency) and put first on that run's PYTHONPATH. Reported per release: expert
 (F1, CPU-s per 550-step chunk of a song's first rollout and of its later ones); paired with the
 first release, per song: the F1 difference of the later rollout, how many songs scored the same
 bits, and the median ratio of CPU-seconds. Each run resumes as experts.py does, so a killed run
-loses only the songs in flight.
+loses only the songs in flight. `--compare-only` writes the result from the runs' files as they
+are (an unfinished run: the songs it played; the pairs: the songs both played).
 """
 
 from __future__ import annotations
@@ -79,25 +80,29 @@ def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
 def compare(files: dict[str, Path]) -> dict:
     runs = {v: json.loads(p.read_text()) for v, p in files.items()}
     first = next(iter(runs))
-    summary = {v: {"mujoco": run.get("mujoco"), "summary": run["summary"], "commit": run["commit"],
-                   "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
-    ref = {r["song"]: r for r in runs[first]["songs"]["warm"]}
+    summary = {v: {"mujoco": run.get("mujoco"), "complete": run["complete"], "summary": run["summary"],
+                   "commit": run["commit"], "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
     paired = {}
     for version, run in list(runs.items())[1:]:
-        rows = [(r, ref[r["song"]]) for r in run["songs"]["warm"] if r["song"] in ref and "error" not in r]
-        diff = np.array([a["f1"] - b["f1"] for a, b in rows])
-        paired[version] = {
-            "songs": len(rows), "identical_f1": int(np.sum(diff == 0)),
-            "mean_f1_diff": float(diff.mean()), "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))),
-            "cpu_ratio_median": {label: float(np.median([a["cpu_seconds"] / b["cpu_seconds"] for a, b in pairs]))
-                                 for label, pairs in (("warm", rows), ("cold", _pairs(run, runs[first], "cold")))},
-        }
+        paired[version] = {label: _paired(_pairs(run, runs[first], label)) for label in ("cold", "warm")}
     return {"per_version": summary, "paired_with_" + first: paired}
 
 
 def _pairs(run, reference, label):
-    ref = {r["song"]: r for r in reference["songs"][label]}
+    ref = {r["song"]: r for r in reference["songs"][label] if "error" not in r}
     return [(r, ref[r["song"]]) for r in run["songs"][label] if r["song"] in ref and "error" not in r]
+
+
+def _paired(rows) -> dict:
+    """Per song against the reference release: F1 difference, identical scores and simulations, CPU ratio."""
+    diff = np.array([a["f1"] - b["f1"] for a, b in rows])
+    return {"songs": len(rows), "identical_f1": int(np.sum(diff == 0)),
+            "identical_simulated_steps": sum(a.get("simulated_steps") == b.get("simulated_steps") for a, b in rows),
+            "mean_f1_diff": float(diff.mean()),
+            "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
+            "cpu_ratio_median": float(np.median([a["cpu_seconds"] / b["cpu_seconds"] for a, b in rows])),
+            "cpu_ratio_quartiles": [float(q) for q in np.percentile([a["cpu_seconds"] / b["cpu_seconds"]
+                                                                      for a, b in rows], [25, 75])]}
 
 
 def plot(files: dict[str, Path], path: Path) -> None:
@@ -134,15 +139,19 @@ def main() -> None:
     parser.add_argument("--subset", type=int, default=None)
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks/results/mujoco_versions.json")
     parser.add_argument("--plot", type=Path)
+    parser.add_argument("--compare-only", action="store_true", help="only compare the runs' files as they are")
     args = parser.parse_args()
     out_dir = REPO / "runs" / "benchmarks" / args.json.stem
     out_dir.mkdir(parents=True, exist_ok=True)
-    files = run_all(args.versions, args, out_dir)
+    if args.compare_only:
+        files = {v: out_dir / f"experts_{v}.json" for v in args.versions}
+    else:
+        files = run_all(args.versions, args, out_dir)
     result = {"settings": {"versions": args.versions, "split": args.split, "subset": args.subset,
                            "actors": {"cold": "expert", "warm": "expert"}, "workers_per_version": 1,
                            "schedule": "one experts.py run per release, all at once"},
               **compare(files), "provenance": provenance()}
-    write_file(args.json, json.dumps(result, indent=1))
+    write_file(args.json, lambda tmp: tmp.write_text(json.dumps(result, indent=1)))
     if args.plot:
         plot(files, args.plot)
     print(json.dumps({k: v for k, v in result.items() if k.startswith("paired")}, indent=1))
