@@ -292,6 +292,15 @@ def test_a_corrupt_cache_entry_is_recomputed(monkeypatch, tmp_path):
     assert expert._targets.shape == (env.song.n_steps, 38)
 
 
+def test_the_cache_key_names_the_mujoco_release(monkeypatch):
+    """The IK reads MuJoCo's kinematics, so another release's precompute is not reused."""
+    from rp1m_bench.experts import cache
+
+    here = cache._code_version()
+    monkeypatch.setattr(mujoco, "__version__", "0.0.0")
+    assert cache._code_version() != here
+
+
 def test_batched_servo_model_matches_scipy_expm():
     """The tracker discretises all 38 servos at once; scipy's expm on each is the reference."""
     from scipy.linalg import expm

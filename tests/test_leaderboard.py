@@ -7,6 +7,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import mujoco
 import pytest
 from conftest import make_world
 
@@ -39,6 +40,7 @@ def test_honest_submission_verifies(world, tmp_path):
     assert [s["song"] for s in data["results"]["out_of_distribution"]["songs"]] == ["midi:m3#0"]
     assert data["training_songs"] == ["midi:m0#0", "midi:m1#0"] and len(data["checkpoint_sha256"]) == 64
     assert data["dataset"]["content_sha256"] is not None
+    assert data["code_version"]["mujoco"] == mujoco.__version__  # the physics that scored it
     measured = verify(write(tmp_path, data), world["checkpoint"], workers=1, progress=False)
     assert measured["in_distribution"]["f1"] == pytest.approx(data["results"]["in_distribution"]["f1"], abs=1e-9)
 
@@ -366,6 +368,7 @@ def test_verify_writes_the_record_the_page_shows(world, tmp_path):
     record = json.loads((board / "verified" / "tiny.json").read_text())
     assert record["submission_sha256"] == file_sha256(path) and record["results"] == measured
     assert record["checkpoint_sha256"] == world["submission"]["checkpoint_sha256"] and record["eval_seed"] == 0
+    assert record["code_version"]["mujoco"] == mujoco.__version__
     rows, unverified = leaderboard_rows(board)
     assert [r["file"] for r in rows] == ["tiny.json"] and not unverified
 

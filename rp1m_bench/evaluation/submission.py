@@ -14,6 +14,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import jsonschema
+import mujoco
 
 import rp1m_bench
 from policies.checkpoint import META_FILE, MODEL_FILE, checkpoint_folder, read_meta
@@ -84,7 +85,7 @@ def make_submission(checkpoint: Path, method: str | None = None, inference: str 
         "config": meta["config"],
         "checkpoint_sha256": checkpoint_sha256(folder),
         "dataset": {"id": meta.get("dataset", "unknown"), "content_sha256": meta.get("dataset_sha256")},
-        "code_version": {"rp1m_bench": rp1m_bench.__version__, "git": git_version()},
+        "code_version": code_version(),
         "training_songs": meta.get("training_songs", []),
         "seeds": {"train": int(meta.get("seed", 0)), "eval": EVAL_SEED},
         "inference": inference,
@@ -106,6 +107,12 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def code_version() -> dict:
+    """Returns the code that scores: rp1m_bench's version, its git commit, and the MuJoCo release (the
+    physics: another release may score a song differently in the last digits)."""
+    return {"rp1m_bench": rp1m_bench.__version__, "git": git_version(), "mujoco": mujoco.__version__}
+
+
 def verification_record(submission: dict, submission_sha256: str, measured: dict, by: str,
                         eval_seed: int = EVAL_SEED) -> dict:
     """Returns the record of a verified submission: the measured scores (per song and mean, both
@@ -115,6 +122,6 @@ def verification_record(submission: dict, submission_sha256: str, measured: dict
         "policy": submission["policy"], "training_songs": len(submission["training_songs"]),
         "checkpoint_sha256": submission["checkpoint_sha256"], "inference": submission["inference"],
         "eval_seed": eval_seed, "results": measured, "by": by,
-        "code_version": {"rp1m_bench": rp1m_bench.__version__, "git": git_version()},
+        "code_version": code_version(),
         "verified": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }

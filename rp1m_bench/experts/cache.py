@@ -1,7 +1,7 @@
 """The part of the planned expert that does not depend on the state: cached per song.
 
 A song's fingering plan and its whole-song IK targets depend only on the notes, the hands'
-starting pose, the disabled fingers, the IK settings and the expert's code, not on the episode's
+starting pose, the disabled fingers, the IK settings, the expert's code and the MuJoCo release, not on the episode's
 seed or on where a policy left the hands. They are kept in memory within a process (the last
 few songs) and on disk under `$RP1M_EXPERT_CACHE` (default `$RP1M_CACHE/expert/`), keyed by a hash of all of those, so K
 rollouts of a song cost one precompute and K tracking passes, in this run and the next.
@@ -17,6 +17,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from rp1m_bench.atomic import write_file
@@ -49,8 +50,9 @@ class Precompute:
 
 
 def _code_version() -> str:
-    """Returns a hash of the source of every module the precompute runs."""
-    h = hashlib.sha1()
+    """Returns a hash of the source of every module the precompute runs, and of the MuJoCo release
+    whose kinematics the IK reads (another release may differ in the last bits)."""
+    h = hashlib.sha1(mujoco.__version__.encode())
     for name in ("kinematics.py", "plan.py", "planned.py", "trf.py"):
         h.update((Path(__file__).parent / name).read_bytes())
     return h.hexdigest()
