@@ -250,7 +250,7 @@ class PianoEnv(dm_env.Environment):
         d, scene = self.data, self.scene
         goal_keys = goal[:NUM_KEYS] > 0
         due = np.flatnonzero(goal_keys)
-        key_points = d.geom_xpos[scene.key_geom[due]] + scene.key_press_offset[due]
+        key_points = scene.press_points(d, due)
         tips = d.site_xpos[scene.fingertip_site]
         ot, assignment = rewards.ot_fingering(
             key_points, tips[self._enabled_fingers], self._enabled_fingers

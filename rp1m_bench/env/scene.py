@@ -105,6 +105,10 @@ class Scene:
     actuator_names: tuple[str, ...]  # (38,)
     hand_layout: HandLayout  # each hand's actuators by name
 
+    def press_points(self, data: mujoco.MjData, keys=slice(None)) -> np.ndarray:
+        """Returns where `keys` (all 88 by default) are pressed in data's current pose, world frame."""
+        return data.geom_xpos[self.key_geom[keys]] + self.key_press_offset[keys]
+
 
 def advance(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     """Advances `data` one control step under its current controls, as dm_control's legacy
@@ -172,7 +176,7 @@ def key_press_points() -> np.ndarray:
     scene = build_scene()
     data = mujoco.MjData(scene.model)
     mujoco.mj_kinematics(scene.model, data)
-    points = data.geom_xpos[scene.key_geom] + scene.key_press_offset
+    points = scene.press_points(data)
     points.flags.writeable = False
     return points
 

@@ -85,7 +85,7 @@ class PlannedExpert:
         self._kin = [HandKinematics(scene, h, self.ik) for h in (0, 1)]
         for kin in self._kin:
             kin.set_base(data.qpos)
-        points = data.geom_xpos[scene.key_geom] + scene.key_press_offset
+        points = scene.press_points(data)
         tips = data.site_xpos[scene.fingertip_site].reshape(2, 5, 3)
         self._rest_hand_y = tips[:, 2, 1].copy()  # middle fingers
         offsets = tips[:, :, 1] - self._rest_hand_y[:, None]
