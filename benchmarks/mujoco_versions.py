@@ -2,6 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/mujoco_versions.py [--versions 4.0.1 4.1.0] [--split train]
        [--subset N] [--json benchmarks/results/mujoco_versions.json] [--plot out.png]
+       .venv/bin/python benchmarks/mujoco_versions.py --collect K --subset N [--dart-noise 0.05] --json ...
 
 The physics decides the scores (README, the pinned MuJoCo), and MuJoCo 4.1.0's release notes claim
 ~2.2x faster stepping on the Shadow Hand. This measures what a release does to this benchmark's
@@ -13,7 +14,9 @@ dependency) and put first on that run's PYTHONPATH. Reported per release: expert
 (F1, CPU-s per 550-step chunk of a song's first rollout and of its later ones); paired with the
 first release, per song: the F1 difference of the later rollout, how many songs scored the same
 bits, and the median ratio of CPU-seconds. Each run resumes as experts.py does, so a killed run
-loses only the songs in flight. `--compare-only` writes the result from the runs' files as they
+loses only the songs in flight. `--collect K` runs `benchmarks/collect_speed.py` instead (the first
+N pool songs, K rollouts each, one worker per release, the expert's cache cold) and pairs the
+songs' shard CPU-seconds and episode F1. `--compare-only` writes the result from the runs' files as they
 are (an unfinished run: the songs it played; the pairs: the songs both played).
 """
 
@@ -57,24 +60,49 @@ def overlay(version: str) -> Path | None:
 
 
 def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
-    """Runs experts.py under every release at once; returns each release's result file."""
+    """Runs experts.py (or collect_speed.py) under every release at once; returns each release's result file."""
     procs, files = [], {}
     for version in versions:
         path = overlay(version)
         env = dict(os.environ, OMP_NUM_THREADS="1")
         if path:
             env["PYTHONPATH"] = os.pathsep.join([str(path), str(REPO), env.get("PYTHONPATH", "")])
-        files[version] = out_dir / f"experts_{version}.json"
-        cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split, "--workers", "1",
-               "--actors", "cold=expert", "warm=expert", "--json", str(files[version])]
-        if args.subset:
-            cmd += ["--subset", str(args.subset)]
-        log = open(out_dir / f"experts_{version}.log", "a")
+        files[version] = out_dir / f"{_kind(args)}_{version}.json"
+        if args.collect:
+            cmd = [sys.executable, str(REPO / "benchmarks" / "collect_speed.py"), "--songs", str(args.subset),
+                   "--rollouts", str(args.collect), "--workers", "1", "--dart-noise", str(args.dart_noise)]
+        else:
+            cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split, "--workers", "1",
+                   "--actors", "cold=expert", "warm=expert"] + (["--subset", str(args.subset)] if args.subset else [])
+        cmd += ["--json", str(files[version])]
+        log = open(out_dir / f"{_kind(args)}_{version}.log", "a")
         procs.append((version, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
     for version, proc in procs:
         if proc.wait() != 0:
-            raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/experts_{version}.log")
+            raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/{_kind(args)}_{version}.log")
     return files
+
+
+def _kind(args) -> str:
+    return "collect" if args.collect else "experts"
+
+
+def compare_collections(files: dict[str, Path]) -> dict:
+    """Pairs each release's collection with the first's, song by song: shard CPU-seconds and episode F1."""
+    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    first = next(iter(runs))
+    keep = ("mujoco", "settings", "wall_minutes", "episodes", "episode_f1_mean", "episode_f1_median",
+            "shard_cpu_seconds_median", "commit", "machine", "date")
+    summary = {v: {k: run.get(k) for k in keep} for v, run in runs.items()}
+    paired = {}
+    ref = runs[first]["shard_cpu_seconds"]
+    for version, run in list(runs.items())[1:]:
+        ratio = [cpu / ref[song] for song, cpu in run["shard_cpu_seconds"].items() if song in ref]
+        paired[version] = {"songs": len(ratio), "shard_cpu_ratio_median": float(np.median(ratio)),
+                           "shard_cpu_ratio_quartiles": [float(q) for q in np.percentile(ratio, [25, 75])],
+                           "wall_ratio": run["wall_seconds"] / runs[first]["wall_seconds"],
+                           "episode_f1_mean_diff": run["episode_f1_mean"] - runs[first]["episode_f1_mean"]}
+    return {"per_version": summary, "paired_with_" + first: paired}
 
 
 def compare(files: dict[str, Path]) -> dict:
@@ -140,19 +168,30 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=REPO / "benchmarks/results/mujoco_versions.json")
     parser.add_argument("--plot", type=Path)
     parser.add_argument("--compare-only", action="store_true", help="only compare the runs' files as they are")
+    parser.add_argument("--collect", type=int, default=0, metavar="K",
+                        help="time collect_speed.py with K rollouts per song of the first --subset pool songs instead")
+    parser.add_argument("--dart-noise", type=float, default=0.05, help="--collect's DART noise")
     args = parser.parse_args()
+    if args.collect and not args.subset:
+        parser.error("--collect needs --subset N (the first N pool songs)")
     out_dir = REPO / "runs" / "benchmarks" / args.json.stem
     out_dir.mkdir(parents=True, exist_ok=True)
     if args.compare_only:
-        files = {v: out_dir / f"experts_{v}.json" for v in args.versions}
+        files = {v: out_dir / f"{_kind(args)}_{v}.json" for v in args.versions}
     else:
         files = run_all(args.versions, args, out_dir)
-    result = {"settings": {"versions": args.versions, "split": args.split, "subset": args.subset,
-                           "actors": {"cold": "expert", "warm": "expert"}, "workers_per_version": 1,
-                           "schedule": "one experts.py run per release, all at once"},
-              **compare(files), "provenance": provenance()}
+    if args.collect:
+        settings = {"versions": args.versions, "songs": args.subset, "rollouts": args.collect,
+                    "dart_noise": args.dart_noise, "workers_per_version": 1,
+                    "schedule": "one collect_speed.py run per release, all at once"}
+        result = {"settings": settings, **compare_collections(files), "provenance": provenance()}
+    else:
+        settings = {"versions": args.versions, "split": args.split, "subset": args.subset,
+                    "actors": {"cold": "expert", "warm": "expert"}, "workers_per_version": 1,
+                    "schedule": "one experts.py run per release, all at once"}
+        result = {"settings": settings, **compare(files), "provenance": provenance()}
     write_file(args.json, lambda tmp: tmp.write_text(json.dumps(result, indent=1)))
-    if args.plot:
+    if args.plot and not args.collect:
         plot(files, args.plot)
     print(json.dumps({k: v for k, v in result.items() if k.startswith("paired")}, indent=1))
 
