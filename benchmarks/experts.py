@@ -199,9 +199,10 @@ class Resume:
         self.done: dict[str, dict[str, dict]] = {}  # song -> actor -> its row
         earlier = json.loads(out.read_text()) if out.exists() else None
         if earlier is not None and earlier.get("complete") is False:
-            if earlier["settings"] != settings or earlier["commit"] != self.commit or earlier.get("dirty"):
-                raise SystemExit(f"{out}: an unfinished run of other settings, another commit or an uncommitted tree "
-                                 f"({earlier['commit']}); delete it to start over")
+            if (earlier["settings"] != settings or earlier["commit"] != self.commit or earlier.get("dirty")
+                    or earlier.get("mujoco") != provenance()["mujoco"]):
+                raise SystemExit(f"{out}: an unfinished run of other settings, another commit, an uncommitted tree "
+                                 f"or another MuJoCo release ({earlier['commit']}); delete it to start over")
             for label, rows in earlier["songs"].items():
                 for row in rows:
                     self.done.setdefault(row["song"], {})[label] = row

@@ -8,15 +8,16 @@ The physics decides the scores (README, the pinned MuJoCo), and MuJoCo 4.1.0's r
 ~2.2x faster stepping on the Shadow Hand. This measures what a release does to this benchmark's
 expert: one `benchmarks/experts.py` run per release (`cold=expert warm=expert`, one worker each,
 every song in the same order), all releases at once, one per core, so that the virtual machine's
-drifting speed reaches each alike. A release other than the installed one is installed with pip
-into `runs/mujoco/<version>` (mujoco, mujoco-core and the dm-control built for it, no other
-dependency) and put first on that run's PYTHONPATH. Reported per release: experts.py's summary
+drifting speed reaches each about alike (the faster run ends first; the other's last songs then
+run alone). A release other than the installed one is installed with pip into
+`runs/mujoco/<version>` (mujoco, mujoco-core, mujoco-studio and the dm-control built for it, no
+other dependency) and put first on that run's PYTHONPATH. Reported per release: experts.py's summary
 (F1, CPU-s per 550-step chunk of a song's first rollout and of its later ones); paired with the
 first release, per song: the F1 difference of the later rollout, how many songs scored the same
 bits, and the median ratio of CPU-seconds. Each run resumes as experts.py does, so a killed run
 loses only the songs in flight. `--collect K` runs `benchmarks/collect_speed.py` instead (the first
 N pool songs, K rollouts each, one worker per release, the expert's cache cold) and pairs the
-songs' shard CPU-seconds and episode F1. `--compare-only` writes the result from the runs' files as they
+songs' shard CPU-seconds (and the mean episode F1; collect_speed.py writes its file at the end). `--compare-only` writes the result from the runs' files as they
 are (an unfinished run: the songs it played; the pairs: the songs both played).
 """
 
@@ -32,30 +33,24 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import REPO, provenance  # noqa: E402
+from record import REPO, _version, provenance  # noqa: E402
 
 from rp1m_bench.atomic import write_file
 
 DM_CONTROL = {"4.0.1": "1.0.52", "4.1.0": "1.0.53", "4.2.0": "1.0.54"}  # the dm-control built for each
 
 
-def installed() -> str:
-    import mujoco
-
-    return mujoco.__version__
-
-
 def overlay(version: str) -> Path | None:
     """Returns the folder holding `version` (None: the installed release), installing it first."""
-    if version == installed():
+    if version == _version("mujoco"):
         return None
     if version not in DM_CONTROL:
         raise SystemExit(f"no dm-control known for mujoco {version}; known: {', '.join(DM_CONTROL)}")
     target = REPO / "runs" / "mujoco" / version
-    if not (target / "mujoco").exists():
+    if not (target / f"dm_control-{DM_CONTROL[version]}.dist-info").exists():
         subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
-                        f"mujoco=={version}", f"mujoco-core=={version}", f"dm-control=={DM_CONTROL[version]}"],
-                       check=True)
+                        f"mujoco=={version}", f"mujoco-core=={version}", f"mujoco-studio=={version}",
+                        f"dm-control=={DM_CONTROL[version]}"], check=True)
     return target
 
 
@@ -66,7 +61,7 @@ def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
         path = overlay(version)
         env = dict(os.environ, OMP_NUM_THREADS="1")
         if path:
-            env["PYTHONPATH"] = os.pathsep.join([str(path), str(REPO), env.get("PYTHONPATH", "")])
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(path), env.get("PYTHONPATH")]))
         files[version] = out_dir / f"{_kind(args)}_{version}.json"
         if args.collect:
             cmd = [sys.executable, str(REPO / "benchmarks" / "collect_speed.py"), "--songs", str(args.subset),
@@ -88,8 +83,8 @@ def _kind(args) -> str:
 
 
 def compare_collections(files: dict[str, Path]) -> dict:
-    """Pairs each release's collection with the first's, song by song: shard CPU-seconds and episode F1."""
-    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    """Pairs each release's collection with the first's: shard CPU-seconds per song, mean episode F1."""
+    runs = _read(files)
     first = next(iter(runs))
     keep = ("mujoco", "settings", "wall_minutes", "episodes", "episode_f1_mean", "episode_f1_median",
             "shard_cpu_seconds_median", "commit", "machine", "date")
@@ -105,8 +100,16 @@ def compare_collections(files: dict[str, Path]) -> dict:
     return {"per_version": summary, "paired_with_" + first: paired}
 
 
+def _read(files: dict[str, Path]) -> dict[str, dict]:
+    missing = [str(p) for p in files.values() if not p.exists()]
+    if missing:
+        raise SystemExit(f"no result file yet: {', '.join(missing)}")
+    return {v: json.loads(p.read_text()) for v, p in files.items()}
+
+
 def compare(files: dict[str, Path]) -> dict:
-    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    """Each release's experts.py summary, and each paired with the first's, song by song."""
+    runs = _read(files)
     first = next(iter(runs))
     summary = {v: {"mujoco": run.get("mujoco"), "complete": run["complete"], "summary": run["summary"],
                    "commit": run["commit"], "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
@@ -123,6 +126,9 @@ def _pairs(run, reference, label):
 
 def _paired(rows) -> dict:
     """Per song against the reference release: F1 difference, identical scores and simulations, CPU ratio."""
+    rows = [(a, b) for a, b in rows if a["cpu_seconds"] > 0 and b["cpu_seconds"] > 0]
+    if not rows:
+        return {"songs": 0}
     diff = np.array([a["f1"] - b["f1"] for a, b in rows])
     return {"songs": len(rows), "identical_f1": int(np.sum(diff == 0)),
             "identical_simulated_steps": sum(a.get("simulated_steps") == b.get("simulated_steps") for a, b in rows),
@@ -139,12 +145,11 @@ def plot(files: dict[str, Path], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    runs = {v: json.loads(p.read_text()) for v, p in files.items()}
+    runs = _read(files)
     first, *others = runs
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
-    ref = {r["song"]: r for r in runs[first]["songs"]["warm"]}
     for version in others:
-        rows = [(r, ref[r["song"]]) for r in runs[version]["songs"]["warm"] if r["song"] in ref]
+        rows = _pairs(runs[version], runs[first], "warm")
         cpu = lambda r: r["cpu_seconds"] * 550 / r["steps"]  # noqa: E731
         ax.scatter([cpu(b) for _, b in rows], [cpu(a) for a, _ in rows], s=9, label=f"mujoco {version}")
         bx.scatter([b["f1"] for _, b in rows], [a["f1"] for a, _ in rows], s=9, label=f"mujoco {version}")

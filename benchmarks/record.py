@@ -15,7 +15,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 def provenance() -> dict:
     """Returns the git commit (and whether the tree had uncommitted changes), the machine, the MuJoCo
-    release that ran (it decides the physics), the date."""
+    and dm-control releases that ran (they decide the physics), the date."""
 
     def git(*args: str) -> str | None:
         try:
@@ -37,17 +37,19 @@ def provenance() -> dict:
         "dirty": bool(status) if status is not None else None,
         "machine": {"cpu": cpu, **kind, "cores": os.cpu_count(), "python": platform.python_version(),
                     "system": platform.platform()},
-        "mujoco": _mujoco_version(),
+        "mujoco": _version("mujoco"),
+        "dm_control": _version("dm_control"),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 
 
-def _mujoco_version() -> str | None:
+def _version(distribution: str) -> str | None:
+    from importlib import metadata
+
     try:
-        import mujoco
-    except ImportError:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
         return None
-    return mujoco.__version__
 
 
 def expert_cpu_seconds(root: Path, songs=None) -> float:

@@ -109,7 +109,7 @@ def file_sha256(path: Path) -> str:
 
 def code_version() -> dict:
     """Returns the code that scores: rp1m_bench's version, its git commit, and the MuJoCo release (the
-    physics: another release may score a song differently in the last digits)."""
+    physics: 4.1.0 scored 12 of 150 pool songs up to 0.03 F1 off 4.0.1, mujoco_versions_pool150.json)."""
     return {"rp1m_bench": rp1m_bench.__version__, "git": git_version(), "mujoco": mujoco.__version__}
 
 

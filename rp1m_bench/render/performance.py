@@ -97,7 +97,7 @@ def record(song_id: str, actor_spec: str, seed: int = 0, frames: bool = True, wi
     scene = env.scene
     colours = env.model.geom_rgba[scene.key_geom].copy()
     env.reset(seed=seed_of_episode)
-    key_positions = env.data.geom_xpos[scene.key_geom] + scene.key_press_offset  # at rest, as the OT reward
+    key_positions = scene.press_points(env.data)  # at rest, as the OT reward
     fingertips, images = np.zeros((steps, 10, 3)), []
 
     label = f"render {song_id}" if renderer else f"play {song_id}"
