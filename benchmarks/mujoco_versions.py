@@ -24,6 +24,7 @@ are (an unfinished run: the songs it played; the pairs: the songs both played).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import subprocess
@@ -33,16 +34,18 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import REPO, _version, provenance  # noqa: E402
+from experts import paired  # noqa: E402
+from record import REPO, package_version, provenance  # noqa: E402
 
 from rp1m_bench.atomic import write_file
+from rp1m_bench.evaluation.evaluator import SongResult
 
 DM_CONTROL = {"4.0.1": "1.0.52", "4.1.0": "1.0.53", "4.2.0": "1.0.54"}  # the dm-control built for each
 
 
 def overlay(version: str) -> Path | None:
     """Returns the folder holding `version` (None: the installed release), installing it first."""
-    if version == _version("mujoco"):
+    if version == package_version("mujoco"):
         return None
     if version not in DM_CONTROL:
         raise SystemExit(f"no dm-control known for mujoco {version}; known: {', '.join(DM_CONTROL)}")
@@ -55,26 +58,35 @@ def overlay(version: str) -> Path | None:
 
 
 def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
-    """Runs experts.py (or collect_speed.py) under every release at once; returns each release's result file."""
+    """Runs experts.py (or collect_speed.py) under every release at once; returns each release's result file.
+    A run that fails stops the others (each resumes from its file when started again)."""
     procs, files = [], {}
-    for version in versions:
-        path = overlay(version)
-        env = dict(os.environ, OMP_NUM_THREADS="1")
-        if path:
-            env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(path), env.get("PYTHONPATH")]))
-        files[version] = out_dir / f"{_kind(args)}_{version}.json"
-        if args.collect:
-            cmd = [sys.executable, str(REPO / "benchmarks" / "collect_speed.py"), "--songs", str(args.subset),
-                   "--rollouts", str(args.collect), "--workers", "1", "--dart-noise", str(args.dart_noise)]
-        else:
-            cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split, "--workers", "1",
-                   "--actors", "cold=expert", "warm=expert"] + (["--subset", str(args.subset)] if args.subset else [])
-        cmd += ["--json", str(files[version])]
-        log = open(out_dir / f"{_kind(args)}_{version}.log", "a")
-        procs.append((version, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
-    for version, proc in procs:
-        if proc.wait() != 0:
-            raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/{_kind(args)}_{version}.log")
+    with contextlib.ExitStack() as logs:
+        try:
+            for version in versions:
+                path = overlay(version)
+                env = dict(os.environ, OMP_NUM_THREADS="1")
+                if path:
+                    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(path), env.get("PYTHONPATH")]))
+                files[version] = out_dir / f"{_kind(args)}_{version}.json"
+                if args.collect:
+                    cmd = [sys.executable, str(REPO / "benchmarks" / "collect_speed.py"), "--songs", str(args.subset),
+                           "--rollouts", str(args.collect), "--workers", "1", "--dart-noise", str(args.dart_noise)]
+                else:
+                    cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split,
+                           "--workers", "1", "--actors", "cold=expert", "warm=expert"] + (
+                               ["--subset", str(args.subset)] if args.subset else [])
+                cmd += ["--json", str(files[version])]
+                log = logs.enter_context(open(out_dir / f"{_kind(args)}_{version}.log", "a"))
+                procs.append((version, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
+            for version, proc in procs:
+                if proc.wait() != 0:
+                    raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/{_kind(args)}_{version}.log")
+        finally:
+            for _, proc in procs:
+                if proc.poll() is None:
+                    proc.terminate()
+                    proc.wait()
     return files
 
 
@@ -115,7 +127,7 @@ def compare(files: dict[str, Path]) -> dict:
                    "commit": run["commit"], "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
     paired = {}
     for version, run in list(runs.items())[1:]:
-        paired[version] = {label: _paired(_pairs(run, runs[first], label)) for label in ("cold", "warm")}
+        paired[version] = {label: _paired(run, runs[first], label) for label in ("cold", "warm")}
     return {"per_version": summary, "paired_with_" + first: paired}
 
 
@@ -124,19 +136,13 @@ def _pairs(run, reference, label):
     return [(r, ref[r["song"]]) for r in run["songs"][label] if r["song"] in ref and "error" not in r]
 
 
-def _paired(rows) -> dict:
-    """Per song against the reference release: F1 difference, identical scores and simulations, CPU ratio."""
-    rows = [(a, b) for a, b in rows if a["cpu_seconds"] > 0 and b["cpu_seconds"] > 0]
+def _paired(run, reference, label) -> dict:
+    """Per song against the reference release (experts.py's pairing): F1 difference, identical scores and
+    simulations, CPU ratio; over the songs both runs played."""
+    rows = _pairs(run, reference, label)
     if not rows:
         return {"songs": 0}
-    diff = np.array([a["f1"] - b["f1"] for a, b in rows])
-    return {"songs": len(rows), "identical_f1": int(np.sum(diff == 0)),
-            "identical_simulated_steps": sum(a.get("simulated_steps") == b.get("simulated_steps") for a, b in rows),
-            "mean_f1_diff": float(diff.mean()),
-            "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
-            "cpu_ratio_median": float(np.median([a["cpu_seconds"] / b["cpu_seconds"] for a, b in rows])),
-            "cpu_ratio_quartiles": [float(q) for q in np.percentile([a["cpu_seconds"] / b["cpu_seconds"]
-                                                                      for a, b in rows], [25, 75])]}
+    return paired([SongResult.from_json(a) for a, _ in rows], [SongResult.from_json(b) for _, b in rows])
 
 
 def plot(files: dict[str, Path], path: Path) -> None:

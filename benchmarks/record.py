@@ -37,13 +37,14 @@ def provenance() -> dict:
         "dirty": bool(status) if status is not None else None,
         "machine": {"cpu": cpu, **kind, "cores": os.cpu_count(), "python": platform.python_version(),
                     "system": platform.platform()},
-        "mujoco": _version("mujoco"),
-        "dm_control": _version("dm_control"),
+        "mujoco": package_version("mujoco"),
+        "dm_control": package_version("dm_control"),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
 
 
-def _version(distribution: str) -> str | None:
+def package_version(distribution: str) -> str | None:
+    """Returns the installed release of a distribution (None: not installed)."""
     from importlib import metadata
 
     try:

@@ -3,8 +3,10 @@
 Each cell trains a policy on the first N pool songs (`rp1m-bench train`, resumable), scores the
 checkpoint with the shared evaluator on the in-distribution and out-of-distribution songs, and
 writes the cell's JSON (a leaderboard submission: per-song P/R/F1 on both splits) under
-`<results>/cells/`. Finished cells are not redone; an interrupted cell resumes its training.
-The none/random floors are scored the same way. The table is the mean over seeds.
+`<results>/cells/`. Finished cells are not redone; an interrupted cell resumes its training. A cell
+scored under another MuJoCo release is scored again from its checkpoint (trained again where the
+checkpoint is gone), so one table never mixes physics releases. The none/random floors are scored
+the same way. The table is the mean over seeds.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from policies import REGISTRY, make_config
@@ -30,7 +33,14 @@ from rp1m_bench.dataset import (
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
 from rp1m_bench.evaluation.paper import paper_f1
-from rp1m_bench.evaluation.submission import EVAL_SEED, file_sha256, make_submission, verification_record
+from rp1m_bench.evaluation.submission import (
+    EVAL_SEED,
+    code_version,
+    file_sha256,
+    make_submission,
+    scored_under,
+    verification_record,
+)
 from rp1m_bench.music.splits import split_songs, subsets
 from rp1m_bench.render.figures import plot_f1_vs_songs
 from rp1m_bench.train import TrainSettings, train
@@ -114,7 +124,7 @@ def _write(path: Path, data: dict) -> None:
 
 
 def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:
-    out = {"policy": actor, "seed": seed, "results": {}}
+    out = {"policy": actor, "seed": seed, "code_version": code_version(), "results": {}}
     for split, key in SPLIT_KEYS.items():
         scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=progress)
         out["results"][key] = {**{k: v for k, v in mean_metrics(scored).items() if k in ("f1", "onset_f1")},
@@ -146,18 +156,25 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset
     want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
             **({"overrides": budget.overrides} if budget.overrides else {})}
     method = method_name(policy, songs, seed, dataset)
+    inference = settings.inference(policy)
     if path.exists():
         cell = json.loads(path.read_text())
         if cell.get("grid") == want:
-            if cell["submission"]["method"] != method:
-                cell["submission"]["method"] = method
+            if scored_under(cell["submission"]) == mujoco.__version__:
+                if cell["submission"]["method"] != method:
+                    cell["submission"]["method"] = method
+                    _write(path, cell)
+                return cell
+            checkpoint = Path(cell["checkpoint"])
+            if checkpoint.exists():  # trained already: only the scores depend on the physics
+                results = score_splits(checkpoint, inference, EVAL_SEED, settings.workers, progress=settings.progress)
+                cell["submission"] = make_submission(checkpoint, method=method, inference=inference, results=results)
                 _write(path, cell)
-            return cell
+                return cell
     run = train(TrainSettings(policy=policy, songs=songs, steps=budget.steps, seed=seed, root=settings.root,
                               out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=budget.batch_size,
                               overrides=budget.overrides, eval_songs=0, wandb_mode="disabled",
                               progress=settings.progress))
-    inference = settings.inference(policy)
     results = score_splits(run.out / "checkpoint", inference, EVAL_SEED, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=method, inference=inference, results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "eval_seed": EVAL_SEED, "grid": want,
@@ -204,6 +221,7 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
             ("rollouts", ", {} rollouts per song"), ("dart_noise", ", DART noise {}"), ("transpose", ", transposed within ±{}"))
             if dataset.get(key))
         + f", episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
+        f"Scored under MuJoCo {mujoco.__version__}. "
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
@@ -308,7 +326,7 @@ def run_grid(settings: GridSettings) -> dict:
     for actor in FLOORS:
         for seed in seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
-            if not path.exists():
+            if not path.exists() or scored_under(json.loads(path.read_text())) != mujoco.__version__:
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
     for p in settings.policies:
         for n in settings.songs:

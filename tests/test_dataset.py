@@ -192,6 +192,21 @@ def test_collect_again_reuses_and_extends(dataset_root, songs_dir):
     assert open_dataset(dataset_root).num_episodes == 6
 
 
+def test_shards_of_another_mujoco_release_are_not_reused(dataset_root, monkeypatch):
+    """A dataset holds one physics: the shard names cover the MuJoCo release, the collection names it."""
+    import mujoco
+
+    from rp1m_bench.dataset import collection_info
+    from rp1m_bench.dataset.collect import Request
+
+    assert collection_info(dataset_root)["settings"]["mujoco"] == mujoco.__version__
+    request = Request(SONGS[:2], 2, "expert:noise=0.01", 0)
+    here = request.shard_name(SONGS[0])
+    assert (dataset_root.with_name(dataset_root.name + ".shards") / here / "rp1m_shard.json").exists()
+    monkeypatch.setattr(mujoco, "__version__", "0.0.0")
+    assert request.shard_name(SONGS[0]) != here
+
+
 def test_bad_song_fails_alone(tmp_path, songs_dir):
     (songs_dir / "broken.mid").write_bytes(b"MThd not really")
     result = collect([SONGS[3], "midi:broken#0"], rollouts=1, expert="none", root=tmp_path / "rp1m",

@@ -191,7 +191,7 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     def no_training(*args, **kwargs):
         raise AssertionError("a finished cell was trained again")
 
-    monkeypatch.setattr("rp1m_bench.train.train", no_training)
+    monkeypatch.setattr(benchmark, "train", no_training)  # the name run_cell calls
     again = benchmark.run_grid(settings)
     assert again["rows"] == rows
     # method names say how the data was collected; an older cell without it gets it, scores untouched
@@ -201,6 +201,24 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     path.write_text(json.dumps({**cell, "submission": {**cell["submission"], "method": "bc-mlp (2 songs, seed 0)"}}))
     assert benchmark.run_grid(settings)["rows"] == rows
     assert json.loads(path.read_text()) == cell
+    # a cell or floor scored under another MuJoCo release is scored again from its checkpoint, not trained again
+    older = {**cell["submission"], "code_version": {k: v for k, v in cell["submission"]["code_version"].items()
+                                                    if k != "mujoco"}, "created": "2026-01-01T00:00:00+00:00"}
+    path.write_text(json.dumps({**cell, "submission": older}))
+    floor = tmp_path / "results" / "cells" / "none-s0.json"
+    floor.write_text(json.dumps({k: v for k, v in json.loads(floor.read_text()).items() if k != "code_version"}))
+    assert benchmark.run_grid(settings)["rows"] == rows
+    rescored = json.loads(path.read_text())
+    assert rescored["submission"]["code_version"]["mujoco"] == mujoco.__version__
+    assert rescored["submission"]["created"] != older["created"]
+    assert json.loads(floor.read_text())["code_version"]["mujoco"] == mujoco.__version__
+    assert f"Scored under MuJoCo {mujoco.__version__}." in (tmp_path / "results" / "table.md").read_text()
+    cell = rescored
+    # ... and trained again where its checkpoint is gone
+    path.write_text(json.dumps({**cell, "submission": older, "checkpoint": str(tmp_path / "gone")}))
+    with pytest.raises(AssertionError, match="trained again"):
+        benchmark.run_grid(settings)
+    path.write_text(json.dumps(cell))
     # a finished cell of another dataset is neither reused nor mixed into this dataset's table
     other = {**cell["submission"], "dataset": {**cell["submission"]["dataset"], "content_sha256": "f" * 64}}
     path.write_text(json.dumps({**cell, "submission": other}))

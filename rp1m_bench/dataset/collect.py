@@ -4,7 +4,8 @@ Each song is collected by one worker into its own shard (a complete LeRobotDatas
 `<root>.shards/`), written in a temporary folder and renamed into place once finalized, so a shard
 either exists whole or not at all. Finished shards are merged with lerobot's `aggregate_datasets`
 into a temporary folder that replaces the dataset in one rename. A run killed at any point loses
-only the songs in flight; the same command again skips the finished shards and completes.
+only the songs in flight; the same command again skips the finished shards and completes (those
+of the same MuJoCo release: a shard's name covers the release, so one dataset holds one physics).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import uuid
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import mujoco
 import numpy as np
 from lerobot.datasets.aggregate import aggregate_datasets
 from lerobot.utils.constants import HF_LEROBOT_HOME
@@ -75,7 +77,7 @@ class Request:
         perturbed = [self.dart_noise, self.transpose] if self.dart_noise or self.transpose else []
         if self.learner:
             perturbed += [self.learner, self.beta, self.dagger_round]
-        key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed])
+        key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed, mujoco.__version__])
         safe = "".join(c if c.isalnum() else "_" for c in song_id)[:80]
         return f"{safe}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
 
@@ -152,7 +154,7 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
         writer.write_episode(arrays, task=song_id, metadata=meta)
         episodes.append({k.removeprefix("rp1m/"): v for k, v in meta.items()})
     writer.finalize()
-    mark = {"song": song_id, "frames": song.n_steps * rollouts, "episodes": episodes,
+    mark = {"song": song_id, "frames": song.n_steps * rollouts, "episodes": episodes, "mujoco": mujoco.__version__,
             "cpu_seconds": round(time.process_time() - start, 2)}
     (tmp / _SHARD_MARK).write_text(json.dumps(mark, indent=1))
     swap_in(tmp, final)  # no shard is there (a finished one returned above): one rename
@@ -216,7 +218,7 @@ def _merge(shards: list[Path], root: Path, repo_id: str, request: Request, marks
         "episodes": sum(len(m["episodes"]) for m in marks), "frames": sum(m["frames"] for m in marks),
         "settings": {"control_timestep": RP1M.control_timestep, "physics_timestep": PHYSICS_TIMESTEP,
                      "stretch": RP1M.stretch, "lookahead": F.LOOKAHEAD, "chunk_steps": RP1M.chunk_steps,
-                     "gravity_compensation": True},
+                     "gravity_compensation": True, "mujoco": mujoco.__version__},
     }
     merge_datasets(shards, root, repo_id, {Path(COLLECTION_FILE).name: info, Path(SONGS_FILE).name: song_summary(marks)})
 

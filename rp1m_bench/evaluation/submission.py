@@ -113,6 +113,12 @@ def code_version() -> dict:
     return {"rp1m_bench": rp1m_bench.__version__, "git": git_version(), "mujoco": mujoco.__version__}
 
 
+def scored_under(record: dict) -> str | None:
+    """Returns the MuJoCo release a submission, record or grid cell was scored under; None for those
+    scored before the release was recorded (MuJoCo 4.0.1 and earlier)."""
+    return record.get("code_version", {}).get("mujoco")
+
+
 def verification_record(submission: dict, submission_sha256: str, measured: dict, by: str,
                         eval_seed: int = EVAL_SEED) -> dict:
     """Returns the record of a verified submission: the measured scores (per song and mean, both
