@@ -373,6 +373,7 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     assert "the record of other bytes" in unverified and "no record of this file" in unverified
     assert "BC-MLP (paper) | ID | 0.529" in text and "as reported, not re-measured" in text and "| none | 0.050 | 0.020 |" in text
     assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
+    assert f"| {mujoco.__version__} |" in table  # the physics that scored each row
 
 
 def test_verify_writes_the_record_the_page_shows(world, tmp_path):

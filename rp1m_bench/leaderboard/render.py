@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from rp1m_bench.evaluation.paper import PAPER_NAMES, PAPER_SONGS, PAPER_TABLE_2
-from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256
+from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256, scored_under
 from rp1m_bench.leaderboard.submission import MEAN_TOLERANCE, SONG_TOLERANCE, read_submission
 from rp1m_bench.render.figures import plot_f1_vs_songs
 
@@ -15,6 +15,7 @@ COLUMNS = [  # key, header, numeric
     ("method", "method", False), ("policy", "policy", False), ("songs", "training songs", True),
     ("id_f1", "in-distribution F1", True), ("ood_f1", "out-of-distribution F1", True),
     ("ood_onset_f1", "OOD onset F1", True), ("inference", "inference", False), ("code", "code", False),
+    ("mujoco", "MuJoCo", False),  # the physics that scored it: F1 moves a little between releases
     ("file", "submission", False),  # its name carries the recipe of a grid's cell (e.g. -dart-k8-)
 ]
 
@@ -80,6 +81,7 @@ def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
             "ood_onset_f1": round(measured["out_of_distribution"].get("onset_f1", float("nan")), 4),
             "inference": data["inference"] or "-",
             "code": record["code_version"].get("git") or record["code_version"]["rp1m_bench"],
+            "mujoco": scored_under(record) or "≤ 4.0.1",  # records before the release was recorded
             "eval_seed": record["eval_seed"], "verified": record["verified"][:10], "file": path.name,
         })
     return sorted(rows, key=lambda r: -r["ood_f1"]), unverified
