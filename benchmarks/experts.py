@@ -84,11 +84,12 @@ def paired(results, reference) -> dict:
     ref = {r.song: r.metrics["f1"] for r in reference if r.error is None}
     diff = np.array([r.metrics["f1"] - ref[r.song] for r in results if r.error is None and r.song in ref])
     ref_cpu = {r.song: r.cpu_seconds for r in reference if r.error is None and r.cpu_seconds > 0}
-    cost = np.array([r.cpu_seconds / ref_cpu[r.song] for r in results if r.error is None and r.song in ref_cpu])
+    cost = np.array([r.cpu_seconds / ref_cpu[r.song] for r in results
+                     if r.error is None and r.song in ref_cpu and r.cpu_seconds > 0])
     ref_sims = {r.song: r.simulated_steps for r in reference if r.error is None and r.simulated_steps > 0}
     sims = np.array([r.simulated_steps / ref_sims[r.song] for r in results
                      if r.error is None and r.song in ref_sims and r.simulated_steps > 0])
-    same_sims = {r.song: r.simulated_steps for r in reference if r.error is None}
+    same_sims = {r.song: r.simulated_steps for r in reference if r.error is None and r.simulated_steps > 0}
     ge = lambda rs: np.mean([r.metrics["f1"] >= 0.75 for r in rs if r.error is None and r.song in ref])  # noqa: E731
     return {"songs": len(diff), "mean_f1_diff": float(diff.mean()),
             "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,

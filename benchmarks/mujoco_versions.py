@@ -29,6 +29,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -79,9 +80,15 @@ def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
                 cmd += ["--json", str(files[version])]
                 log = logs.enter_context(open(out_dir / f"{_kind(args)}_{version}.log", "a"))
                 procs.append((version, subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)))
-            for version, proc in procs:
-                if proc.wait() != 0:
-                    raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/{_kind(args)}_{version}.log")
+            running = dict(procs)
+            while running:  # the first to fail stops the rest, whichever it is
+                for version, proc in list(running.items()):
+                    if proc.poll() is None:
+                        continue
+                    del running[version]
+                    if proc.returncode != 0:
+                        raise SystemExit(f"the run under mujoco {version} failed; see {out_dir}/{_kind(args)}_{version}.log")
+                time.sleep(5)
         finally:
             for _, proc in procs:
                 if proc.poll() is None:
@@ -101,15 +108,15 @@ def compare_collections(files: dict[str, Path]) -> dict:
     keep = ("mujoco", "settings", "wall_minutes", "episodes", "episode_f1_mean", "episode_f1_median",
             "shard_cpu_seconds_median", "commit", "machine", "date")
     summary = {v: {k: run.get(k) for k in keep} for v, run in runs.items()}
-    paired = {}
+    pairs = {}
     ref = runs[first]["shard_cpu_seconds"]
     for version, run in list(runs.items())[1:]:
         ratio = [cpu / ref[song] for song, cpu in run["shard_cpu_seconds"].items() if song in ref]
-        paired[version] = {"songs": len(ratio), "shard_cpu_ratio_median": float(np.median(ratio)),
+        pairs[version] = {"songs": len(ratio), "shard_cpu_ratio_median": float(np.median(ratio)),
                            "shard_cpu_ratio_quartiles": [float(q) for q in np.percentile(ratio, [25, 75])],
                            "wall_ratio": run["wall_seconds"] / runs[first]["wall_seconds"],
                            "episode_f1_mean_diff": run["episode_f1_mean"] - runs[first]["episode_f1_mean"]}
-    return {"per_version": summary, "paired_with_" + first: paired}
+    return {"per_version": summary, "paired_with_" + first: pairs}
 
 
 def _read(files: dict[str, Path]) -> dict[str, dict]:
@@ -125,10 +132,9 @@ def compare(files: dict[str, Path]) -> dict:
     first = next(iter(runs))
     summary = {v: {"mujoco": run.get("mujoco"), "complete": run["complete"], "summary": run["summary"],
                    "commit": run["commit"], "machine": run["machine"], "date": run["date"]} for v, run in runs.items()}
-    paired = {}
-    for version, run in list(runs.items())[1:]:
-        paired[version] = {label: _paired(run, runs[first], label) for label in ("cold", "warm")}
-    return {"per_version": summary, "paired_with_" + first: paired}
+    pairs = {version: {label: _paired(run, runs[first], label) for label in ("cold", "warm")}
+             for version, run in list(runs.items())[1:]}
+    return {"per_version": summary, "paired_with_" + first: pairs}
 
 
 def _pairs(run, reference, label):

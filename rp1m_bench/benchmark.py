@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from policies import REGISTRY, make_config
+from policies.checkpoint import checkpoint_folder
 from rp1m_bench.actors import FLOORS
 from rp1m_bench.atomic import write_file
 from rp1m_bench.config import locked, read_yaml
@@ -35,6 +36,7 @@ from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
 from rp1m_bench.evaluation.paper import paper_f1
 from rp1m_bench.evaluation.submission import (
     EVAL_SEED,
+    checkpoint_sha256,
     code_version,
     file_sha256,
     make_submission,
@@ -148,29 +150,55 @@ def method_name(policy: str, songs: int, seed: int, dataset: dict | None = None)
     return f"{policy} ({songs} songs, seed {seed}{'; ' + how if how else ''})"
 
 
+def _rescore(cell: dict, path: Path, settings: GridSettings) -> dict | None:
+    """Scores a finished cell again under this MuJoCo release from its checkpoint (the training does
+    not depend on the physics) and writes it; None when the checkpoint is gone or is not the one the
+    cell scored (trained again since)."""
+    try:
+        folder = checkpoint_folder(Path(cell["checkpoint"]))
+        if checkpoint_sha256(folder) != cell["submission"]["checkpoint_sha256"]:
+            return None
+    except (Rp1mError, OSError):
+        return None
+    inference = cell.get("grid", {}).get("inference")
+    results = score_splits(folder, inference, EVAL_SEED, settings.workers, progress=settings.progress)
+    cell = {**cell, "eval_seed": EVAL_SEED, "submission": make_submission(
+        folder, method=cell["submission"]["method"], inference=inference, results=results)}
+    _write(path, cell)
+    return cell
+
+
+def _current(cell: dict) -> bool:
+    return scored_under(cell.get("submission", cell)) == mujoco.__version__
+
+
+def _read_cell(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
 def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset: dict | None = None) -> dict:
-    """Trains and scores one cell (or returns it when it is already done: a finished cell whose
-    method name lacks the dataset's recipe gets the name, its scores untouched)."""
+    """Trains and scores one cell, or returns it when it is already done (a finished cell whose
+    method name lacks the dataset's recipe gets the name, its scores untouched; one scored under
+    another MuJoCo release is scored again from its checkpoint, or trained again without it)."""
     path = settings.results / "cells" / f"{policy}-{songs}-s{seed}.json"
     budget = settings.budget(policy)
     want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
             **({"overrides": budget.overrides} if budget.overrides else {})}
     method = method_name(policy, songs, seed, dataset)
     inference = settings.inference(policy)
-    if path.exists():
-        cell = json.loads(path.read_text())
-        if cell.get("grid") == want:
-            if scored_under(cell["submission"]) == mujoco.__version__:
-                if cell["submission"]["method"] != method:
-                    cell["submission"]["method"] = method
-                    _write(path, cell)
-                return cell
-            checkpoint = Path(cell["checkpoint"])
-            if checkpoint.exists():  # trained already: only the scores depend on the physics
-                results = score_splits(checkpoint, inference, EVAL_SEED, settings.workers, progress=settings.progress)
-                cell["submission"] = make_submission(checkpoint, method=method, inference=inference, results=results)
-                _write(path, cell)
-                return cell
+    cell = _read_cell(path) if path.exists() else None
+    if cell is not None and cell.get("grid") == want:
+        if cell["submission"]["method"] != method:
+            cell["submission"]["method"] = method
+            _write(path, cell)
+        if _current(cell):
+            return cell
+        rescored = _rescore(cell, path, settings)
+        if rescored is not None:
+            return rescored
     run = train(TrainSettings(policy=policy, songs=songs, steps=budget.steps, seed=seed, root=settings.root,
                               out=settings.runs / f"{policy}-{songs}-s{seed}", batch_size=budget.batch_size,
                               overrides=budget.overrides, eval_songs=0, wandb_mode="disabled",
@@ -211,7 +239,7 @@ def table_rows(cells: list[dict], floors: list[dict]) -> list[dict]:
     return rows
 
 
-def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
+def markdown(rows: list[dict], settings: GridSettings, dataset: dict, cells: list[dict] = ()) -> str:
     songs = sorted({r["songs"] for r in rows if r["songs"]})
     lines = [
         "# Multi-task benchmark (the paper's Table 2 layout)", "",
@@ -221,10 +249,14 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict) -> str:
             ("rollouts", ", {} rollouts per song"), ("dart_noise", ", DART noise {}"), ("transpose", ", transposed within ±{}"))
             if dataset.get(key))
         + f", episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
-        f"Scored under MuJoCo {mujoco.__version__}. "
+        f"Scored under MuJoCo {', '.join(sorted({str(scored_under(c.get('submission', c))) for c in cells})) or '-'}"
+        f" (collected under {dataset.get('mujoco') or '4.0.1 or earlier'}). "
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
+    if dataset.get("left_out"):
+        lines[-2:-2] = [f"Left out: {', '.join(dataset['left_out'])} (scored under another MuJoCo release, their "
+                        "checkpoints gone; delete them, or run the grid with their budgets to train them again).", ""]
     budgets = {}  # policy -> (budget text, seed count) -> song counts
     for r in rows:
         if r["songs"]:
@@ -284,7 +316,8 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
     if at_seed:
         actors = {f["policy"]: {"id": f["results"]["in_distribution"]["f1"], "ood": f["results"]["out_of_distribution"]["f1"]}
                   for f in at_seed}
-        _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors})
+        _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors,
+                                         "mujoco": sorted({str(scored_under(f)) for f in at_seed})})
 
 
 def _check_one_dataset(results: Path, sha256: str | None, root: Path | None) -> None:
@@ -320,27 +353,46 @@ def run_grid(settings: GridSettings) -> dict:
     dataset = {"episodes": len(table), "frames": int(table["length"].sum()), "songs": int(table["song_id"].nunique()),
                "f1_mean": float(table["f1"].mean()), "expert": request.get("expert"),
                **{k: request[k] for k in ("rollouts", "dart_noise", "transpose") if k in request}}
+    dataset["mujoco"] = collection_info(settings.root).get("settings", {}).get("mujoco")
     dataset["content_sha256"] = content_sha256(settings.root)
     _check_one_dataset(settings.results, dataset["content_sha256"], settings.root)
     seeds = sorted({s for p in settings.policies for s in settings.budget(p).seeds})
     for actor in FLOORS:
         for seed in seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
-            if not path.exists() or scored_under(json.loads(path.read_text())) != mujoco.__version__:
+            floor = _read_cell(path) if path.exists() else None
+            if floor is None or not _current(floor):
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
     for p in settings.policies:
         for n in settings.songs:
             for s in settings.budget(p).seeds:
                 run_cell(settings, p, n, s, dataset)
-    # the table shows every finished cell in the folder, also those of earlier runs with other budgets
+    # the table shows every finished cell in the folder, also those of earlier runs with other budgets,
     # and the floors of every seed scored so far, whichever seeds this invocation asked for
-    cells = [json.loads(path.read_text()) for path in sorted((settings.results / "cells").glob("*.json"))]
-    floors = [c for c in cells if c["policy"] in FLOORS]
-    cells = [c for c in cells if "grid" in c]
+    # and the floors of every seed scored so far, whichever seeds this invocation asked for; a cell of
+    # another MuJoCo release is scored again (floors too), or left out and named when its checkpoint is gone
+    cells, floors, left_out = [], [], []
+    for path in sorted((settings.results / "cells").glob("*.json")):
+        cell = _read_cell(path)
+        if cell is None:
+            raise Rp1mError(f"{path}: not a readable grid cell (JSON); delete it to run that cell again")
+        if cell["policy"] in FLOORS:
+            if not _current(cell):
+                cell = _floor_cell(cell["policy"], cell["seed"], settings.workers, settings.progress)
+                _write(path, cell)
+            floors.append(cell)
+        elif "grid" in cell:
+            if not _current(cell):
+                cell = _rescore(cell, path, settings)
+            if cell is None:
+                left_out.append(path.name)
+            else:
+                cells.append(cell)
+    dataset["left_out"] = left_out
     rows = table_rows(cells, floors)
     settings.results.mkdir(parents=True, exist_ok=True)
     write_leaderboard_entries(settings.results, cells, floors)
-    (settings.results / "table.md").write_text(markdown(rows, settings, dataset))
+    (settings.results / "table.md").write_text(markdown(rows, settings, dataset, cells + floors))
     # each row carries its own budget (steps, batch size, seeds, inference, overrides)
     _write(settings.results / "table.json", {"dataset": dataset, "rows": rows})
     plot(rows, settings.results / "f1_vs_songs.png")

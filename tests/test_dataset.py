@@ -202,7 +202,8 @@ def test_shards_of_another_mujoco_release_are_not_reused(dataset_root, monkeypat
     assert collection_info(dataset_root)["settings"]["mujoco"] == mujoco.__version__
     request = Request(SONGS[:2], 2, "expert:noise=0.01", 0)
     here = request.shard_name(SONGS[0])
-    assert (dataset_root.with_name(dataset_root.name + ".shards") / here / "rp1m_shard.json").exists()
+    mark = dataset_root.with_name(dataset_root.name + ".shards") / here / "rp1m_shard.json"
+    assert json.loads(mark.read_text())["mujoco"] == mujoco.__version__
     monkeypatch.setattr(mujoco, "__version__", "0.0.0")
     assert request.shard_name(SONGS[0]) != here
 

@@ -209,16 +209,25 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     floor.write_text(json.dumps({k: v for k, v in json.loads(floor.read_text()).items() if k != "code_version"}))
     assert benchmark.run_grid(settings)["rows"] == rows
     rescored = json.loads(path.read_text())
+    assert {k: v for k, v in rescored.items() if k != "submission"} == {k: v for k, v in cell.items() if k != "submission"}
     assert rescored["submission"]["code_version"]["mujoco"] == mujoco.__version__
     assert rescored["submission"]["created"] != older["created"]
+    assert rescored["submission"]["checkpoint_sha256"] == cell["submission"]["checkpoint_sha256"]
     assert json.loads(floor.read_text())["code_version"]["mujoco"] == mujoco.__version__
-    assert f"Scored under MuJoCo {mujoco.__version__}." in (tmp_path / "results" / "table.md").read_text()
+    table = (tmp_path / "results" / "table.md").read_text()
+    assert f"Scored under MuJoCo {mujoco.__version__} (collected under {mujoco.__version__})." in table
     cell = rescored
-    # ... and trained again where its checkpoint is gone
+    # ... and trained again where its checkpoint is gone; one of another budget is left out of the table and named
     path.write_text(json.dumps({**cell, "submission": older, "checkpoint": str(tmp_path / "gone")}))
     with pytest.raises(AssertionError, match="trained again"):
         benchmark.run_grid(settings)
     path.write_text(json.dumps(cell))
+    other_budget = tmp_path / "results" / "cells" / "bc-mlp-3-s7.json"
+    other_budget.write_text(json.dumps({**cell, "seed": 7, "grid": {**cell["grid"], "steps": 99}, "submission": older,
+                                        "checkpoint": str(tmp_path / "gone")}))
+    assert benchmark.run_grid(settings)["rows"] == rows
+    assert "Left out: bc-mlp-3-s7.json (scored under another MuJoCo release" in (tmp_path / "results" / "table.md").read_text()
+    other_budget.unlink()
     # a finished cell of another dataset is neither reused nor mixed into this dataset's table
     other = {**cell["submission"], "dataset": {**cell["submission"]["dataset"], "content_sha256": "f" * 64}}
     path.write_text(json.dumps({**cell, "submission": other}))
@@ -374,6 +383,10 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     assert "BC-MLP (paper) | ID | 0.529" in text and "as reported, not re-measured" in text and "| none | 0.050 | 0.020 |" in text
     assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
     assert f"| {mujoco.__version__} |" in table  # the physics that scored each row
+    record = board / "verified" / "measured.json"  # a record from before the release was recorded
+    old = json.loads(record.read_text())
+    record.write_text(json.dumps({**old, "code_version": {k: v for k, v in old["code_version"].items() if k != "mujoco"}}))
+    assert "| ≤ 4.0.1 |" in render(board)[0].read_text().split("## ")[0]
 
 
 def test_verify_writes_the_record_the_page_shows(world, tmp_path):

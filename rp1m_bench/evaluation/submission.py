@@ -116,7 +116,7 @@ def code_version() -> dict:
 def scored_under(record: dict) -> str | None:
     """Returns the MuJoCo release a submission, record or grid cell was scored under; None for those
     scored before the release was recorded (MuJoCo 4.0.1 and earlier)."""
-    return record.get("code_version", {}).get("mujoco")
+    return (record.get("code_version") or {}).get("mujoco")
 
 
 def verification_record(submission: dict, submission_sha256: str, measured: dict, by: str,
