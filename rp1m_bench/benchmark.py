@@ -168,8 +168,13 @@ def _rescore(cell: dict, path: Path, settings: GridSettings) -> dict | None:
     return cell
 
 
+def _release(cell: dict) -> str | None:
+    """The MuJoCo release that scored a grid cell (its submission) or a floor (the cell itself)."""
+    return scored_under(cell.get("submission", cell))
+
+
 def _current(cell: dict) -> bool:
-    return scored_under(cell.get("submission", cell)) == mujoco.__version__
+    return _release(cell) == mujoco.__version__
 
 
 def _read_cell(path: Path) -> dict | None:
@@ -188,7 +193,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset
     want = {"steps": budget.steps, "batch_size": budget.batch_size, "inference": settings.inference(policy),
             **({"overrides": budget.overrides} if budget.overrides else {})}
     method = method_name(policy, songs, seed, dataset)
-    inference = settings.inference(policy)
+    inference = want["inference"]
     cell = _read_cell(path) if path.exists() else None
     if cell is not None and cell.get("grid") == want:
         if cell["submission"]["method"] != method:
@@ -249,7 +254,7 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict, cells: lis
             ("rollouts", ", {} rollouts per song"), ("dart_noise", ", DART noise {}"), ("transpose", ", transposed within ±{}"))
             if dataset.get(key))
         + f", episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
-        f"Scored under MuJoCo {', '.join(sorted({str(scored_under(c.get('submission', c))) for c in cells})) or '-'}"
+        f"Scored under MuJoCo {', '.join(sorted({str(_release(c)) for c in cells})) or '-'}"
         f" (collected under {dataset.get('mujoco') or '4.0.1 or earlier'}). "
         "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
@@ -317,7 +322,7 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
         actors = {f["policy"]: {"id": f["results"]["in_distribution"]["f1"], "ood": f["results"]["out_of_distribution"]["f1"]}
                   for f in at_seed}
         _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors,
-                                         "mujoco": sorted({str(scored_under(f)) for f in at_seed})})
+                                         "mujoco": sorted({str(_release(f)) for f in at_seed})})
 
 
 def _check_one_dataset(results: Path, sha256: str | None, root: Path | None) -> None:
@@ -360,15 +365,13 @@ def run_grid(settings: GridSettings) -> dict:
     for actor in FLOORS:
         for seed in seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
-            floor = _read_cell(path) if path.exists() else None
-            if floor is None or not _current(floor):
+            if not path.exists():  # one of another release is scored again with the table's cells below
                 _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
     for p in settings.policies:
         for n in settings.songs:
             for s in settings.budget(p).seeds:
                 run_cell(settings, p, n, s, dataset)
     # the table shows every finished cell in the folder, also those of earlier runs with other budgets,
-    # and the floors of every seed scored so far, whichever seeds this invocation asked for
     # and the floors of every seed scored so far, whichever seeds this invocation asked for; a cell of
     # another MuJoCo release is scored again (floors too), or left out and named when its checkpoint is gone
     cells, floors, left_out = [], [], []
