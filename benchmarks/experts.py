@@ -89,15 +89,14 @@ def paired(results, reference) -> dict:
     ref_sims = {r.song: r.simulated_steps for r in reference if r.error is None and r.simulated_steps > 0}
     sims = np.array([r.simulated_steps / ref_sims[r.song] for r in results
                      if r.error is None and r.song in ref_sims and r.simulated_steps > 0])
-    same_sims = {r.song: r.simulated_steps for r in reference if r.error is None and r.simulated_steps > 0}
     ge = lambda rs: np.mean([r.metrics["f1"] >= 0.75 for r in rs if r.error is None and r.song in ref])  # noqa: E731
     return {"songs": len(diff), "mean_f1_diff": float(diff.mean()),
             "mean_f1_diff_se": float(diff.std(ddof=1) / np.sqrt(len(diff))) if len(diff) > 1 else None,
             "share_ge_0.75_diff": float(ge(results) - ge(reference)),
             "songs_better": int(np.sum(diff > 0)), "songs_worse": int(np.sum(diff < 0)),
             "identical_f1": int(np.sum(diff == 0)),  # the same score to the bit
-            "identical_simulated_steps": sum(r.error is None and r.song in same_sims
-                                             and r.simulated_steps == same_sims[r.song] for r in results),
+            "identical_simulated_steps": sum(r.error is None and r.song in ref_sims
+                                             and r.simulated_steps == ref_sims[r.song] for r in results),
             "cpu_ratio_median": float(np.median(cost)) if len(cost) else None,  # this actor's CPU / the reference's
             "cpu_ratio_quartiles": [float(q) for q in np.percentile(cost, [25, 75])] if len(cost) else None,
             "simulations_ratio_median": float(np.median(sims)) if len(sims) else None}  # the same, simulated steps
