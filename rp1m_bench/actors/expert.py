@@ -1,4 +1,4 @@
-"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,firm=F,patience=P,miss_patience=P,aimed=A,chain=last|best,lead=L,order=wins|f1,memo=on|off,ik=trf|scipy,cache=disk|memory|off,reuse=on|off,hold=on|off,press_depth=M]`:
+"""`expert[:noise=F,horizon=H,search=gated|every,budget=B,firm=F,patience=P,miss_patience=P,aimed=A,chain=last|best,lead=L,order=wins|f1,memo=on|off,reach=on|off,ik=trf|scipy,cache=disk|memory|off,reuse=on|off,hold=on|off,press_depth=M]`:
 the training-free planned expert (`rp1m_bench.experts.PlannedExpert`)."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ def _on_off(value: str) -> bool:
 
 
 OPTIONS = {"noise": float, "horizon": int, "search": str, "budget": int, "firm": float, "patience": int,
-           "miss_patience": int, "aimed": int, "chain": str, "lead": int, "order": str, "memo": _on_off,
+           "miss_patience": int, "aimed": int, "chain": str, "lead": int, "order": str, "memo": _on_off, "reach": _on_off,
            "ik": str, "cache": str, "reuse": _on_off, "hold": _on_off,
            "press_depth": float}
 

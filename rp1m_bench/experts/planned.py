@@ -130,7 +130,7 @@ class PlannedExpert:
             step = min(t, end)
             split = float(self.plan.hand_y[step].mean())
             u = self.refiner.refine(
-                env.data, u, env.song.notes[step], self.plan.finger_of_key[step], split, self._points[:, :2]
+                env.data, u, env.song.notes[step], self.plan.finger_of_key[step], split, self._points
             )
         if self.noise > 0:
             span = self.tracker.high - self.tracker.low

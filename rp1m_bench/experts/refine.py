@@ -41,6 +41,12 @@ MISS_PATIENCE = 99  # the same while a planned due key is still up: the search g
 # on the 150-song pool, side by side, the same F1 (-0.0001 +- 0.0018 paired) for 9% less CPU
 # (benchmarks/results/expert_firm_pool150_intel.json); `expert:firm=0.95` is the earlier setting.
 FINE_SHAPING = 0.8
+# A planned due key whose finger, after the tracked controls' step, is further than REACH_DY to its side
+# or REACH_DZ above its press point is out of one step's reach: no correction here moves a finger that far
+# in 50 ms (on 4 pool songs under DART 0.05, 2-4% of such misses were fixed by any correction, 19% of the
+# misses nearer). With `reach` on, such a key does not keep the gated search going (`miss_patience`).
+REACH_DY = 0.02  # m
+REACH_DZ = 0.03  # m
 
 
 @dataclass(frozen=True)
@@ -59,6 +65,7 @@ class SearchSettings:
     lead: int = 0  # corrections of the order the gated search tries before the aimed ones
     order: str = "wins"  # the order of the gated search's fixed corrections (ORDERS)
     memo: bool = True  # a trial of controls already simulated this step reuses that outcome
+    reach: bool = False  # on: only due keys within one step's reach (REACH_DY, REACH_DZ) count for `miss_patience`
 
     def __post_init__(self) -> None:
         for name, value, known in (("search", self.search, SEARCHES), ("chain", self.chain, CHAINS),
@@ -206,16 +213,18 @@ class OneStepRefiner:
         goal_keys: np.ndarray,
         finger_of_key: np.ndarray,
         split_y: float,
-        key_xy: np.ndarray,
+        key_points: np.ndarray,
     ) -> np.ndarray:
         """Returns u corrected per hand by the candidate that best plays `goal_keys` next step.
 
         finger_of_key (88,) is the plan's finger for each due key; split_y divides the keys
-        between the hands for scoring; key_xy (88, 2) are the keys' press points.
+        between the hands for scoring; key_points (88, 3) are the keys' press points.
         """
+        key_xy = key_points[:, :2]
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
+        due = [planned]  # the planned due keys a miss of which keeps the search going (`reach`: those within reach)
         # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
         best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
@@ -245,6 +254,8 @@ class OneStepRefiner:
                 index = self._trials - 1
                 seen[key] = index
                 outcomes.append(outcome)
+                if index == 0 and cfg.reach:
+                    due[0] = planned & _within_reach(finger_of_key, outcome[2], key_points)
             else:  # these controls were simulated this step: the same outcome, no new best (`memo`)
                 index, outcome = again, outcomes[again]
             improved = False
@@ -257,7 +268,7 @@ class OneStepRefiner:
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
                     settled = _settled(goal_keys[region], planned[region], active, depth, cfg.firm)
-                    best[hand] = [score, delta, settled, index, bool(np.any(planned[region] & ~active))]
+                    best[hand] = [score, delta, settled, index, bool(np.any(due[0][region] & ~active))]
             if self.trace is not None:
                 steps.append((name if again is None else name + REPEAT, *scores, *f1s))
             return outcome, improved
@@ -357,6 +368,16 @@ class OneStepRefiner:
             tried, misses = tried + 1, 0 if improved else misses + 1
         if not done():
             fixed(self.order[cfg.lead :])
+
+
+def _within_reach(finger_of_key: np.ndarray, tips: np.ndarray, key_points: np.ndarray) -> np.ndarray:
+    """Returns (88,) bool: the keys whose planned finger's tip is within REACH_DY to the side of
+    and REACH_DZ above the key's press point (False for keys no finger is planned for)."""
+    out = np.zeros(len(finger_of_key), dtype=bool)
+    keys = np.flatnonzero(finger_of_key >= 0)
+    tip = tips[finger_of_key[keys]]
+    out[keys] = (np.abs(tip[:, 1] - key_points[keys, 1]) <= REACH_DY) & (tip[:, 2] - key_points[keys, 2] <= REACH_DZ)
+    return out
 
 
 def _hand_slice(hand: int) -> slice:
