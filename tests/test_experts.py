@@ -495,6 +495,40 @@ def test_memo_reuses_a_repeated_trial_and_changes_no_choice():
     assert runs["on"][1] < runs["off"][1]
 
 
+def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
+    """reach=on: a planned due key whose finger is far from it after the tracked step (here the lowest
+    key, planned for the right thumb an arm's length away) counts as no miss, so the search stops after
+    `patience` fruitless corrections; reach=off searches on to its budget for it (miss_patience=99)."""
+    from rp1m_bench.experts.refine import REACH_DY, _within_reach
+
+    env = PianoEnv(TWINKLE)
+    env.reset()
+    points = env.scene.press_points(env.data)
+    tips = env.data.site_xpos[env.scene.fingertip_site].copy()
+    finger_of_key = np.full(88, -1)
+    near = int(np.argmin(np.abs(points[:, 1] - tips[2, 1])))  # under the right middle finger
+    finger_of_key[[0, near]] = [0, 2]
+    reach = _within_reach(finger_of_key, tips, points)
+    assert not reach[0] and abs(tips[0, 1] - points[0, 1]) > REACH_DY
+    tips[2, 2] = points[near, 2] + 0.01  # a finger just above its key is within reach, one high above it not
+    assert _within_reach(finger_of_key, tips, points)[near]
+    tips[2, 2] = points[near, 2] + 0.1
+    assert not _within_reach(finger_of_key, tips, points)[near]
+
+    goal = np.zeros(88, dtype=bool)
+    goal[0] = True
+    simulated = {}
+    for on in ("off", "on"):
+        expert = make_actor(f"expert:reach={on}")
+        expert.reset(env, seed=0)
+        u = expert.tracker.control(env.data, expert._targets[:3])
+        expert.refiner.refine(env.data, u, goal, finger_of_key, float(points[near, 1]) - 0.3, points)
+        simulated[on] = expert.refiner.simulated
+    settings = make_actor("expert").search_settings
+    assert simulated["off"] == 1 + settings.budget
+    assert simulated["on"] <= 1 + settings.aimed + settings.patience < simulated["off"]
+
+
 def test_chain_best_aims_at_each_hands_best_outcome():
     """chain=best builds each aimed correction on the hands' best corrections so far, so after a
     fixed correction that won, the aimed trial differs from chain=last's (built on the tracked
