@@ -497,8 +497,9 @@ def test_memo_reuses_a_repeated_trial_and_changes_no_choice():
 
 def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
     """reach=on: a planned due key whose finger is far from it after the tracked step (here the lowest
-    key, planned for the right thumb an arm's length away) counts as no miss, so the search stops after
-    `patience` fruitless corrections; reach=off searches on to its budget for it (miss_patience=99)."""
+    key, planned for the right thumb an arm's length away) counts as no miss, so with nothing else
+    wrong both hands settle on the tracked controls; reach=off searches on to its budget for it
+    (miss_patience=99)."""
     from rp1m_bench.experts.refine import REACH_DY, _within_reach
 
     env = PianoEnv(TWINKLE)
@@ -524,9 +525,8 @@ def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
         u = expert.tracker.control(env.data, expert._targets[:3])
         expert.refiner.refine(env.data, u, goal, finger_of_key, float(points[near, 1]) - 0.3, points)
         simulated[on] = expert.refiner.simulated
-    settings = make_actor("expert").search_settings
-    assert simulated["off"] == 1 + settings.budget
-    assert simulated["on"] <= 1 + settings.aimed + settings.patience < simulated["off"]
+    assert simulated["off"] == 1 + make_actor("expert").search_settings.budget
+    assert simulated["on"] == 1
 
 
 def test_chain_best_aims_at_each_hands_best_outcome():

@@ -44,7 +44,8 @@ FINE_SHAPING = 0.8
 # A planned due key whose finger, after the tracked controls' step, is further than REACH_DY to its side
 # or REACH_DZ above its press point is out of one step's reach: no correction here moves a finger that far
 # in 50 ms (on 4 pool songs under DART 0.05, 2-4% of such misses were fixed by any correction, 19% of the
-# misses nearer). With `reach` on, such a key does not keep the gated search going (`miss_patience`).
+# misses nearer). With `reach` on, such a key counts as no miss: it neither unsettles its hand nor keeps the
+# gated search going (`miss_patience`).
 REACH_DY = 0.02  # m
 REACH_DZ = 0.03  # m
 
@@ -65,7 +66,7 @@ class SearchSettings:
     lead: int = 0  # corrections of the order the gated search tries before the aimed ones
     order: str = "wins"  # the order of the gated search's fixed corrections (ORDERS)
     memo: bool = True  # a trial of controls already simulated this step reuses that outcome
-    reach: bool = False  # on: only due keys within one step's reach (REACH_DY, REACH_DZ) count for `miss_patience`
+    reach: bool = False  # on: due keys out of one step's reach (REACH_DY, REACH_DZ) count as no miss
 
     def __post_init__(self) -> None:
         for name, value, known in (("search", self.search, SEARCHES), ("chain", self.chain, CHAINS),
@@ -224,7 +225,7 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
-        due = [planned]  # the planned due keys a miss of which keeps the search going (`reach`: those within reach)
+        due = [planned]  # the planned due keys a miss of which counts (`reach`: those within reach)
         # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
         best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
@@ -267,7 +268,7 @@ class OneStepRefiner:
                 f1s.append(f1)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    settled = _settled(goal_keys[region], planned[region], active, depth, cfg.firm)
+                    settled = _settled(goal_keys[region], due[0][region], active, depth, cfg.firm)
                     best[hand] = [score, delta, settled, index, bool(np.any(due[0][region] & ~active))]
             if self.trace is not None:
                 steps.append((name if again is None else name + REPEAT, *scores, *f1s))
