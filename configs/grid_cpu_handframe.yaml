@@ -1,19 +1,19 @@
-# Training budgets for the table with BC-MLP's best measured recipe (not yet run as a table): the goal in
+# Training budgets for the table with BC-MLP's best measured recipe (its table, benchmarks/results/grid_handframe, fills cell by cell): the goal in
 # each hand's frame (goal_window 12), two observation steps, lr 1e-3 with a cosine decay after 500
 # warm-up steps, on a 150-song collection with 8 DART rollouts per song (5% executed noise). At 150 songs,
 # 20k x 1024 of it gave ID 0.510 / OOD 0.242 (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
 # 0.278 / 0.134 without the hand frame on the same frames (bc_obs2_150_k8_sleep.json). Its curve was still
-# rising (0.498 at 15k, under a cosine decay over 20k), so the table trains 30k, a guess that a longer decay
-# pays, not a measurement. Measured speed: 5,840 samples/s on one AMD EPYC (family 25) core in fp32 (two
-# runs side by side on the two cores), so a cell's training takes about 90 min per core there (plus scoring
-# both splits) and the 10 BC-MLP cells about 15 CPU-hours. BeT and DP-T keep the paper's
-# inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
+# rising (0.498 at 15k, under a cosine decay over 20k). The table trains those measured 20k steps: 30k (a guess
+# that a longer decay pays) ran at 4.5 steps/s per core with two cells side by side (2026-12-21, AMD EPYC family
+# 25), 1 h 50 min a cell, more than a session holds; 20k takes about 75 min per core (plus scoring both splits),
+# the 10 BC-MLP cells about 12.5 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
+# BeT and DP-T keep the paper's inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
-#   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8/dart-k8/rp1m
-#   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8/dart-k8/rp1m --no-collect \
+#   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
+#   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_mj41/dart-k8/rp1m --no-collect \
 #       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid_handframe
 bc-mlp:
-  steps: 30000
+  steps: 20000
   seeds: [0, 1]
   overrides: {lr: 1.0e-3, lr_scheduler: cosine, lr_warmup_steps: 500, n_obs_steps: 2, horizon: 2, goal_window: 12}
 bet:
