@@ -115,7 +115,9 @@ class OneStepRefiner:
     1.38x the earlier default's CPU, 0.46x search="every"'s (median per-song ratios, each song played by
     every actor in turn; +0.0059 +- 0.0013 over the earlier default, better on 100 of 150): the chained
     aimed corrections are what the earlier default lacked (benchmarks/results/expert_pool150_interleaved_zen4.json,
-    expert_id_4fingers_sleep_zen4.json).
+    expert_id_4fingers_sleep_zen4.json). `reach=on` (a due key out of one step's reach counts as no miss) was
+    tried against them: the same F1 (-0.0004 +- 0.0012 on the pool, paired) for 0.92x the simulations and 0.96x
+    the CPU; left off (expert_reach_pool150.json).
     """
 
     def __init__(self, scene: Scene, settings: SearchSettings = SearchSettings()) -> None:
