@@ -43,9 +43,8 @@ MISS_PATIENCE = 99  # the same while a planned due key is still up: the search g
 FINE_SHAPING = 0.8
 # A planned due key whose finger, after the tracked controls' step, is further than REACH_DY to its side
 # or REACH_DZ above its press point is out of one step's reach: no correction here moves a finger that far
-# in 50 ms (on 4 pool songs under DART 0.05, 2-4% of such misses were fixed by any correction, 19% of the
-# misses nearer). With `reach` on, such a key counts as no miss: it neither unsettles its hand nor keeps the
-# gated search going (`miss_patience`).
+# in 50 ms (in a trace of a few pool songs such misses were seldom fixed by any correction). With `reach`
+# on, such a key counts as no miss: it neither unsettles its hand nor keeps the gated search going.
 REACH_DY = 0.02  # m
 REACH_DZ = 0.03  # m
 
