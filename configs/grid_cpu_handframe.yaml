@@ -1,7 +1,8 @@
 # Training budgets for the table with BC-MLP's best measured recipe (its table, benchmarks/results/grid_handframe, fills cell by cell): the goal in
 # each hand's frame (goal_window 12), two observation steps, lr 1e-3 with a cosine decay after 500
 # warm-up steps, on a 150-song collection with 8 DART rollouts per song (5% executed noise). At 150 songs,
-# 20k x 1024 of it gave ID 0.510 / OOD 0.242 (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
+# 20k x 1024 of it on runs/r8 (MuJoCo 4.0.1, expert firm=0.95) gave ID 0.510 / OOD 0.242
+# (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
 # 0.278 / 0.134 without the hand frame on the same frames (bc_obs2_150_k8_sleep.json). Its curve was still
 # rising (0.498 at 15k, under a cosine decay over 20k). The table trains those measured 20k steps: 30k (a guess
 # that a longer decay pays) ran at 4.5 steps/s per core with two cells side by side (2026-12-21, AMD EPYC family
@@ -11,7 +12,7 @@
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_mj41/dart-k8/rp1m --no-collect \
-#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --results benchmarks/results/grid_handframe
+#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --runs runs/grid_hf20 --results benchmarks/results/grid_handframe
 bc-mlp:
   steps: 20000
   seeds: [0, 1]

@@ -497,9 +497,9 @@ def test_memo_reuses_a_repeated_trial_and_changes_no_choice():
 
 def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
     """reach=on: a planned due key whose finger is far from it after the tracked step (here the lowest
-    key, planned for the right thumb an arm's length away) counts as no miss, so with nothing else
+    key, planned for the left thumb an octave or more away) counts as no miss, so with nothing else
     wrong both hands settle on the tracked controls; reach=off searches on to its budget for it
-    (miss_patience=99)."""
+    (miss_patience=99; memo off, so that every correction is simulated)."""
     from rp1m_bench.experts.refine import REACH_DY, _within_reach
 
     env = PianoEnv(TWINKLE)
@@ -508,9 +508,9 @@ def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
     tips = env.data.site_xpos[env.scene.fingertip_site].copy()
     finger_of_key = np.full(88, -1)
     near = int(np.argmin(np.abs(points[:, 1] - tips[2, 1])))  # under the right middle finger
-    finger_of_key[[0, near]] = [0, 2]
+    finger_of_key[[0, near]] = [5, 2]
     reach = _within_reach(finger_of_key, tips, points)
-    assert not reach[0] and abs(tips[0, 1] - points[0, 1]) > REACH_DY
+    assert not reach[0] and abs(tips[5, 1] - points[0, 1]) > REACH_DY
     tips[2, 2] = points[near, 2] + 0.01  # a finger just above its key is within reach, one high above it not
     assert _within_reach(finger_of_key, tips, points)[near]
     tips[2, 2] = points[near, 2] + 0.1
@@ -518,13 +518,15 @@ def test_a_due_key_out_of_reach_does_not_keep_the_search_going():
 
     goal = np.zeros(88, dtype=bool)
     goal[0] = True
-    simulated = {}
+    simulated, settled = {}, {}
     for on in ("off", "on"):
-        expert = make_actor(f"expert:reach={on}")
+        expert = make_actor(f"expert:reach={on},memo=off")
+        expert.trace = trace = []
         expert.reset(env, seed=0)
         u = expert.tracker.control(env.data, expert._targets[:3])
         expert.refiner.refine(env.data, u, goal, finger_of_key, float(points[near, 1]) - 0.3, points)
-        simulated[on] = expert.refiner.simulated
+        simulated[on], settled[on] = expert.refiner.simulated, trace[-1]["settled"]
+    assert settled["on"] == [True, True] and settled["off"] == [True, False]  # the left hand misses key 0
     assert simulated["off"] == 1 + make_actor("expert").search_settings.budget
     assert simulated["on"] == 1
 

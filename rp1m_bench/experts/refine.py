@@ -65,7 +65,7 @@ class SearchSettings:
     lead: int = 0  # corrections of the order the gated search tries before the aimed ones
     order: str = "wins"  # the order of the gated search's fixed corrections (ORDERS)
     memo: bool = True  # a trial of controls already simulated this step reuses that outcome
-    reach: bool = False  # on: due keys out of one step's reach (REACH_DY, REACH_DZ) count as no miss
+    reach: bool = False  # on: due keys out of one step's reach (REACH_DY, REACH_DZ) count as no miss (gated search)
 
     def __post_init__(self) -> None:
         for name, value, known in (("search", self.search, SEARCHES), ("chain", self.chain, CHAINS),
@@ -390,7 +390,8 @@ def _settled(goal, planned, active, depth, firm_enough: float) -> bool:
     """Returns True when one hand's outcome needs no search: every planned due key down, no key
     down that is not due, and the press firm and clean (mean depth of the planned keys minus the
     deepest key not due at least `firm_enough`). A due key with no finger in the plan cannot be
-    fixed by a correction and does not count."""
+    fixed by a correction and does not count; nor, with `reach`, does one out of one step's reach
+    (the caller leaves it out of `planned`)."""
     if np.any(planned & ~active) or np.any(active & ~goal):
         return False
     firm = depth[planned].mean() if planned.any() else 1.0
