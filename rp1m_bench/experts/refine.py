@@ -226,7 +226,7 @@ class OneStepRefiner:
         regions = (key_xy[:, 1] >= split_y, key_xy[:, 1] < split_y)
         pressing = [{int(f) for f in finger_of_key if 0 <= f < 5}, {int(f) - 5 for f in finger_of_key if f >= 5}]
         planned = goal_keys & (finger_of_key >= 0)
-        due = [planned]  # the planned due keys a miss of which counts (`reach`: those within reach)
+        due = planned  # the planned due keys a miss of which counts (`reach`: those within reach)
         # per hand: (score, delta, settled, trial, a planned due key not down) of its best outcome
         best = [[-np.inf, None, False, -1, True], [-np.inf, None, False, -1, True]]
         self._trials = 0
@@ -241,6 +241,7 @@ class OneStepRefiner:
             """Simulates u + delta; returns the outcome and whether it improved an unsettled hand.
             With `hold`, a hand already settled keeps its best correction (the hands do not interact
             within a step), so the trial that settles the other hand simulates exactly the chosen controls."""
+            nonlocal due
             if self.hold_settled:
                 delta = delta.copy()
                 for hand in (0, 1):
@@ -257,7 +258,7 @@ class OneStepRefiner:
                 seen[key] = index
                 outcomes.append(outcome)
                 if index == 0 and cfg.reach:
-                    due[0] = planned & _within_reach(finger_of_key, outcome[2], key_points)
+                    due = planned & _within_reach(finger_of_key, outcome[2], key_points)
             else:  # these controls were simulated this step: the same outcome, no new best (`memo`)
                 index, outcome = again, outcomes[again]
             improved = False
@@ -269,8 +270,8 @@ class OneStepRefiner:
                 f1s.append(f1)
                 if score > best[hand][0] + 1e-9:
                     improved |= not best[hand][2]
-                    settled = _settled(goal_keys[region], due[0][region], active, depth, cfg.firm)
-                    best[hand] = [score, delta, settled, index, bool(np.any(due[0][region] & ~active))]
+                    settled = _settled(goal_keys[region], due[region], active, depth, cfg.firm)
+                    best[hand] = [score, delta, settled, index, bool(np.any(due[region] & ~active))]
             if self.trace is not None:
                 steps.append((name if again is None else name + REPEAT, *scores, *f1s))
             return outcome, improved
