@@ -5,9 +5,10 @@
 # (benchmarks/results/bc_handframe_150_k8.json, seed 0) against
 # 0.278 / 0.134 without the hand frame on the same frames (bc_obs2_150_k8_sleep.json). Its curve was still
 # rising (0.498 at 15k, under a cosine decay over 20k). The table trains those measured 20k steps: 30k (a guess
-# that a longer decay pays) ran at 4.5 steps/s per core with two cells side by side (2026-12-21, AMD EPYC family
-# 25), 1 h 50 min a cell, more than a session holds; 20k takes about 75 min per core (plus scoring both splits),
-# the 10 BC-MLP cells about 12.5 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
+# that a longer decay pays) ran at 4.5 steps/s per core (its progress bar) with two cells side by side (2026-12-21, AMD EPYC family
+# 25), 1 h 50 min a cell, more than a session holds; 20k took 89.5 min per core beside another cell (train_samples_per_second in
+# benchmarks/results/grid_handframe/cells/, slowed by a test run for part of it; plus scoring both splits),
+# the 10 BC-MLP cells about 15 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
 # BeT and DP-T keep the paper's inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
