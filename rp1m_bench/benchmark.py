@@ -255,8 +255,9 @@ def markdown(rows: list[dict], settings: GridSettings, dataset: dict, cells: lis
             if dataset.get(key))
         + f", episode F1 mean {dataset.get('f1_mean', float('nan')):.3f}). "
         f"Scored under MuJoCo {', '.join(sorted({str(_release(c)) for c in cells})) or '-'}"
-        f" (collected under {dataset.get('mujoco') or '4.0.1 or earlier'}). "
-        "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
+        + (f" (collected under {dataset['mujoco']}). " if dataset.get("mujoco") else
+           " (collected under a MuJoCo release it did not record). ")
+        + "Cells: per-step key-press F1 / note-onset F1, mean over seeds; paper values in brackets.", "",
         "Training budgets:", "",
     ]
     if dataset.get("left_out"):
