@@ -36,7 +36,7 @@ CANDIDATE_NAMES = ("tracked", "wrist +0.04", "wrist -0.04", "wrist +0.12", "wris
 # the measurements are in `OneStepRefiner`'s docstring).
 GATED_AIMED = 4  # corrections aimed at the last outcome's mistakes, tried first (each built on the one before)
 PATIENCE = 3  # corrections in a row that improve no unsettled hand end the search
-MISS_PATIENCE = 99  # the same while a planned due key is still up: the search goes on to its budget
+MISS_PATIENCE = 99  # the same while a planned due key (within reach, with `reach`) is still up: on to the budget
 # A press this firm and clean is not searched further (see `_settled`). 0.8, not the earlier 0.95:
 # on the 150-song pool, side by side, the same F1 (-0.0001 +- 0.0018 paired) for 9% less CPU
 # (benchmarks/results/expert_firm_pool150_intel.json); `expert:firm=0.95` is the earlier setting.
@@ -88,8 +88,8 @@ class OneStepRefiner:
     """Picks, per hand, the best of a few control corrections by simulating one step.
 
     search="gated" (the default) simulates the tracked controls first and searches only while a
-    hand's outcome is unsettled (a planned due key not down, a key down that is not due, or a
-    half-pressed neighbour), trying corrections in the order `order` (ORDERS); it stops when
+    hand's outcome is unsettled (a planned due key not down, within reach with `reach`, a key down
+    that is not due, or a half-pressed neighbour), trying corrections in the order `order` (ORDERS); it stops when
     both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
     that helped neither (`miss_patience` in a row while a planned due key is still up); with
     `hold`, a settled hand keeps its best correction in the later trials. `aimed` (default
@@ -334,8 +334,8 @@ class OneStepRefiner:
         on its best correction (chain="best"), then the rest of the order; it stops after
         `budget` corrections, or after `patience` in a row that improve no unsettled hand (the
         mistake is one no correction fixes; `miss_patience` while a hand's best outcome leaves a
-        planned due key up). The corrections are built only when the tracked controls' outcome
-        leaves a hand unsettled."""
+        planned due key up, within reach with `reach`). The corrections are built only when the
+        tracked controls' outcome leaves a hand unsettled."""
         cfg = self.settings
         delta = np.zeros(2 * N_HAND_ACTUATORS)  # the tracked controls, as `_candidates()[0]`
         outcome, _ = trial(delta, CANDIDATE_NAMES[0])
