@@ -63,6 +63,7 @@ def main() -> None:
                      "dart_noise": args.dart_noise},
         **provenance(),
         "wall_seconds": round(wall, 1), "wall_minutes": round(wall / 60, 2),
+        "merge_seconds": round(result.merge_seconds, 1),  # of wall_seconds, after the last shard
         "episodes": result.episodes, "frames": result.frames, "errors": result.errors,
         "reused_songs": len(result.reused),
         "episode_f1_mean": float(f1.mean()), "episode_f1_median": float(np.median(f1)),
@@ -70,7 +71,7 @@ def main() -> None:
         "shard_cpu_seconds": cpu,
     }
     print(f"collect {len(songs)} songs x {args.rollouts} ({expert}, {args.workers} workers): "
-          f"{wall / 60:.1f} min, {result.episodes} episodes, {result.frames} frames, "
+          f"{wall / 60:.1f} min (merge {result.merge_seconds / 60:.1f}), {result.episodes} episodes, {result.frames} frames, "
           f"episode F1 mean {f1.mean():.3f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))

@@ -194,7 +194,7 @@ def _cmd_collect(args) -> int:
         console.print(
             f"[bold]{result.root}[/bold]: {result.episodes} episodes, {result.frames:,} frames from "
             f"{len(songs) - len(result.errors)} songs ({len(result.collected)} collected now, "
-            f"{len(result.reused)} reused) in {result.seconds:.0f} s"
+            f"{len(result.reused)} reused) in {result.seconds:.0f} s (merge {result.merge_seconds:.0f} s)"
         )
         if result.episodes:
             from rp1m_bench.dataset import song_summary

@@ -91,6 +91,7 @@ class CollectResult:
     reused: list[str] = field(default_factory=list)  # songs whose shard an earlier run finished
     errors: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
+    merge_seconds: float = 0.0  # of `seconds`, writing the shards into the one dataset at the end
 
     def to_json(self) -> dict:
         out = asdict(self)
@@ -299,7 +300,9 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
             advance()
     done = [s for s in songs if s in marks]
     if done:
+        merge_started = time.perf_counter()
         _merge([shard[s] for s in done], root, repo_id, request, [marks[s] for s in done], result.errors)
+        result.merge_seconds = time.perf_counter() - merge_started
     result.episodes = sum(len(marks[s]["episodes"]) for s in done)
     result.frames = sum(marks[s]["frames"] for s in done)
     result.seconds = time.perf_counter() - started
