@@ -9,7 +9,10 @@
 # 25), 1 h 50 min a cell, more than a session holds; 20k took 89.5 min per core beside another cell (train_samples_per_second in
 # benchmarks/results/grid_handframe/cells/, slowed by a test run for part of it; plus scoring both splits),
 # the 10 BC-MLP cells about 15 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
-# BeT and DP-T keep the paper's inputs (their hand-frame versions are unmeasured) and grid_cpu_dart_k8.yaml's budgets.
+# BeT takes the hand frame too: at 12 songs, 2k x 512 on the same frames, ID 0.322 / OOD 0.107 against 0.284 / 0.072 with
+# the paper's inputs (bet_handframe_12_k8.json, bet_base_12_k8.json; one seed each, both still rising at 2k; 440-460
+# samples/s on one core, about 40 min a 12-song cell). DP-T keeps the paper's inputs (its hand frame is unmeasured) and
+# grid_cpu_dart_k8.yaml's budget.
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_mj41/dart-k8/rp1m --no-collect \
@@ -22,6 +25,7 @@ bet:
   steps: 2000
   batch_size: 512
   seeds: [0]
+  overrides: {goal_window: 12}
 dp-t:
   steps: 2000
   batch_size: 1024
