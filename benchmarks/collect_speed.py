@@ -71,7 +71,7 @@ def main() -> None:
         "shard_cpu_seconds": cpu,
     }
     print(f"collect {len(songs)} songs x {args.rollouts} ({expert}, {args.workers} workers): "
-          f"{wall / 60:.1f} min (merge {result.merge_seconds / 60:.1f}), {result.episodes} episodes, {result.frames} frames, "
+          f"{wall / 60:.1f} min (merge {result.merge_seconds / 60:.1f} min), {result.episodes} episodes, {result.frames} frames, "
           f"episode F1 mean {f1.mean():.3f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))

@@ -10,8 +10,8 @@
 # benchmarks/results/grid_handframe/cells/, slowed by a test run for part of it; plus scoring both splits),
 # the 10 BC-MLP cells about 15 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
 # BeT takes the hand frame too: at 12 songs, 2k x 512 on the same frames, ID 0.322 / OOD 0.107 against 0.284 / 0.072 with
-# the paper's inputs (bet_handframe_12_k8.json, bet_base_12_k8.json; one seed each, both still rising at 2k; 440-460
-# samples/s on one core, about 40 min a 12-song cell). DP-T keeps the paper's inputs (its hand frame is unmeasured) and
+# the paper's inputs (bet_handframe_12_k8.json, bet_base_12_k8.json; one seed each, both still rising at 2k; 441 and 462
+# samples/s on one core, about 40 min a 12-song run with its two evaluations). DP-T keeps the paper's inputs (its hand frame is unmeasured) and
 # grid_cpu_dart_k8.yaml's budget.
 # A new results folder: the table refuses cells of two datasets. Regenerate with:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m

@@ -283,7 +283,7 @@ def test_the_tables_budget_lines_say_which_song_counts_have_how_many_seeds():
 
     rows = [row(12, 2), row(25, 1), row(150, 2), row(12, 1, "bet", 2000), row(12, 1, "dp-t", 2000), row(25, 1, "dp-t", 600)]
     table = markdown(rows, None, {})
-    assert "(collected under a MuJoCo release it did not record)" in table  # no settings.mujoco: say so, guess nothing
+    assert "(collected under a MuJoCo release it did not record)" in table  # no recorded collection release: say so, guess nothing
     budgets = table.split("Training budgets:")[1].split("## ")[0]
     assert ("- bc-mlp: 30000 steps, batch per config, 2 seed(s) at 12, 150 songs; "
             "30000 steps, batch per config, 1 seed(s) at 25 songs\n") in budgets

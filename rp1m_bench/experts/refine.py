@@ -59,7 +59,7 @@ class SearchSettings:
     hold: bool = False  # on: the gated search keeps a settled hand's best correction in its later trials
     firm: float = FINE_SHAPING  # a press this firm and clean settles its hand (see `_settled`)
     patience: int = PATIENCE  # corrections in a row that improve no unsettled hand end the search
-    miss_patience: int | None = MISS_PATIENCE  # the same while a planned due key is still up (None: patience)
+    miss_patience: int | None = MISS_PATIENCE  # the same while a planned due key (within reach) is up (None: patience)
     aimed: int = GATED_AIMED  # chained corrections aimed at an outcome's mistakes, tried first
     chain: str = "last"  # what each aimed correction builds on: the last aimed trial, or each hand's "best"
     lead: int = 0  # corrections of the order the gated search tries before the aimed ones
@@ -88,11 +88,12 @@ class OneStepRefiner:
     """Picks, per hand, the best of a few control corrections by simulating one step.
 
     search="gated" (the default) simulates the tracked controls first and searches only while a
-    hand's outcome is unsettled (a planned due key not down, within reach with `reach`, a key down
-    that is not due, or a half-pressed neighbour), trying corrections in the order `order` (ORDERS); it stops when
-    both hands are settled, after `budget` corrections, or after `patience` (PATIENCE) in a row
-    that helped neither (`miss_patience` in a row while a planned due key is still up); with
-    `hold`, a settled hand keeps its best correction in the later trials. `aimed` (default
+    hand's outcome is unsettled (a planned due key not down, with `reach` only one within reach, a
+    key down that is not due, or a half-pressed neighbour), trying corrections in the order `order`
+    (ORDERS); it stops when both hands are settled, after `budget` corrections, or after `patience`
+    (PATIENCE) in a row that helped neither (`miss_patience` in a row while a planned due key,
+    within reach with `reach`, is still up); with `hold`, a settled hand keeps its best correction
+    in the later trials. `aimed` (default
     GATED_AIMED) is how many corrections aimed at the last outcome's mistakes, each built on the one
     before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
     search="every" tries every correction at every step (the expert's earlier search; `budget`,
