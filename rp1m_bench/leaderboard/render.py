@@ -77,8 +77,9 @@ def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
         measured = record["results"]
         rows.append({
             "method": data["method"], "policy": data["policy"], "songs": len(data["training_songs"]),
-            "id_f1": round(measured["in_distribution"]["f1"], 4), "ood_f1": round(measured["out_of_distribution"]["f1"], 4),
-            "ood_onset_f1": round(measured["out_of_distribution"].get("onset_f1", float("nan")), 4),
+            # as measured: the page rounds once, to 3 places (rounding to 4 first showed 0.2515 as 0.252)
+            "id_f1": measured["in_distribution"]["f1"], "ood_f1": measured["out_of_distribution"]["f1"],
+            "ood_onset_f1": measured["out_of_distribution"].get("onset_f1", float("nan")),
             "inference": data["inference"] or "-",
             "code": record["code_version"].get("git") or record["code_version"]["rp1m_bench"],
             "mujoco": scored_under(record) or "≤ 4.0.1",  # records before the release was recorded
