@@ -93,9 +93,9 @@ class OneStepRefiner:
     (ORDERS); it stops when both hands are settled, after `budget` corrections, or after `patience`
     (PATIENCE) in a row that helped neither (`miss_patience` in a row while a planned due key,
     within reach with `reach`, is still up); with `hold`, a settled hand keeps its best correction
-    in the later trials. `aimed` (default
-    GATED_AIMED) is how many corrections aimed at the last outcome's mistakes, each built on the one
-    before, it tries first (the full search chains TARGETED_ROUNDS of them, after the others).
+    in the later trials. `aimed` (default GATED_AIMED) is how many corrections aimed at the last
+    outcome's mistakes, each built on the one before, it tries first (the full search chains
+    TARGETED_ROUNDS of them, after the others).
     search="every" tries every correction at every step (the expert's earlier search; `budget`,
     `hold`, `firm`, the patiences, `aimed`, `chain`, `lead` and `order` are the gated search's).
     (Tried against the defaults before 2026-12-20 evening, `aimed=2,hold=on,miss_patience=3`, "the default" below:
