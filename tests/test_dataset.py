@@ -190,6 +190,7 @@ def test_collect_again_reuses_and_extends(dataset_root, songs_dir):
     more = collect(SONGS[:3], rollouts=2, root=dataset_root, workers=1, midi_dir=songs_dir, progress=False)
     assert more.collected == [SONGS[2]] and sorted(more.reused) == sorted(SONGS[:2])
     assert again.merge_seconds == 0 and more.merge_seconds > 0  # a complete dataset is not merged again
+    assert 0 < again.seconds < more.seconds  # the reuse reports the time it took, not 0
     assert open_dataset(dataset_root).num_episodes == 6
 
 

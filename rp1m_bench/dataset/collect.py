@@ -274,6 +274,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
     if _is_complete(root, request):
         info = json.loads((root / COLLECTION_FILE).read_text())
         result.episodes, result.frames, result.reused = info["episodes"], info["frames"], list(songs)
+        result.seconds = time.perf_counter() - started  # the check itself: what the user waited
         return result
     shards_root = root.with_name(root.name + ".shards")
     shards_root.mkdir(parents=True, exist_ok=True)
