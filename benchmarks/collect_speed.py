@@ -43,9 +43,9 @@ def main() -> None:
     if args.partial:
         report_partial(args)
         return
-    from rp1m_bench.dataset.collect import DEFAULT_EXPERT, collect, resolve_songs
+    from rp1m_bench.dataset.collect import collect, default_expert, resolve_songs
 
-    expert = args.expert or DEFAULT_EXPERT
+    expert = args.expert or default_expert(args.dart_noise)
     songs = resolve_songs([args.songs])
     scratch = None if args.root else Path(tempfile.mkdtemp(prefix="rp1m-collect-"))
     root = Path(args.root) if args.root else scratch / "rp1m"
@@ -83,7 +83,7 @@ def report_partial(args) -> None:
     """Writes what a stopped collection had finished, and the rate it went at."""
     import datetime
 
-    from rp1m_bench.dataset.collect import DEFAULT_EXPERT, resolve_songs
+    from rp1m_bench.dataset.collect import default_expert, resolve_songs
 
     started = datetime.datetime.fromisoformat(args.started).timestamp()
     marks = sorted(Path(args.partial).glob("*/rp1m_shard.json"), key=lambda p: p.stat().st_mtime)
@@ -95,7 +95,7 @@ def report_partial(args) -> None:
     cpu_total = sum(m["cpu_seconds"] for m in done)
     out = {
         "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers,
-                     "expert": args.expert or DEFAULT_EXPERT, "dart_noise": args.dart_noise},
+                     "expert": args.expert or default_expert(args.dart_noise), "dart_noise": args.dart_noise},
         **provenance(), "stopped_early": len(done) < total,
         "songs_finished": len(done), "minutes_to_last_finished": round(minutes, 2),
         "songs_per_minute": round(len(done) / minutes, 3) if minutes > 0 else None,

@@ -434,12 +434,13 @@ def _add_collect(sub) -> None:
     p.add_argument("--rollouts", type=int, default=2, help="episodes per song (different seeds)")
     p.add_argument("--dart-noise", type=float, default=0.0, metavar="F",
                    help="DART: execute the expert's action plus N(0, F × range) noise and record the clean "
-                        "action as `action` (the executed one as `executed_action`); use it with "
-                        "--expert expert (no noise of its own)")
+                        "action as `action` (the executed one as `executed_action`); the default expert "
+                        "is then `expert`, with no noise of its own")
     p.add_argument("--transpose", type=int, default=0, metavar="N",
                    help="rollouts after a song's first play it shifted by up to ±N semitones, where it "
                         "stays on the 88 keys (per-episode metadata rp1m/transpose)")
-    p.add_argument("--expert", default=None, help="actor spec (default expert:noise=0.01; or specialist:DIR)")
+    p.add_argument("--expert", default=None, help="actor spec (default expert:noise=0.01, or expert under "
+                   "--dart-noise; or specialist:DIR)")
     p.add_argument("--root", type=Path, default=None, help="dataset folder (default $HF_LEROBOT_HOME/rp1m)")
     p.add_argument("--repo-id", default="rp1m")
     p.add_argument("--seed", type=int, default=0)
@@ -605,10 +606,6 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "split", "x") is None:
         args.split = args.default_split
-    if getattr(args, "expert", "x") is None:
-        from rp1m_bench.dataset.collect import DEFAULT_EXPERT
-
-        args.expert = DEFAULT_EXPERT
     try:
         return args.func(args)
     except (Rp1mError, ValueError, KeyError) as exc:

@@ -16,6 +16,7 @@ from conftest import write_midi
 from rp1m_bench.dataset import (
     DatasetMissing,
     collect,
+    collection_info,
     episodes_above,
     episodes_table,
     open_dataset,
@@ -106,15 +107,16 @@ def test_frames_replay_in_the_environment(dataset_root, songs_dir):
 def test_dart_labels_are_the_experts_clean_actions_for_the_states_it_was_in(songs_dir, tmp_path):
     """With DART the environment executes the expert's action plus noise; the dataset's `action` is
     the clean action the expert chose in that state, `executed_action` what was executed, and the
-    expert is told what was executed. Replayed in process with a spy between DART and the expert."""
+    expert is told what was executed. Replayed in process with a spy between DART and the expert.
+    No expert is named: under DART the default is the noise-free `expert`, so the labels are clean."""
     from rp1m_bench.actors import DartActor, make_actor
     from rp1m_bench.music import load_song
     from rp1m_bench.play import rollout, worker_env
 
     root = tmp_path / "rp1m"
-    result = collect(SONGS[:1], rollouts=2, expert="expert", root=root, workers=1, midi_dir=songs_dir,
+    result = collect(SONGS[:1], rollouts=2, root=root, workers=1, midi_dir=songs_dir,
                      progress=False, dart_noise=0.05, transpose=4)
-    assert not result.errors
+    assert not result.errors and collection_info(root)["request"]["expert"] == "expert"
     ds, table = open_dataset(root), episodes_table(root)
     song = load_song(SONGS[0], midi_dir=songs_dir)
     assert list(table["dart_noise"]) == [0.05, 0.05] and int(table["transpose"][0]) == 0

@@ -38,7 +38,14 @@ from rp1m_bench.parallel import fan_out
 from rp1m_bench.play import episode_seed, rollout, worker_env
 from rp1m_bench.progress import progress_bar
 
-DEFAULT_EXPERT = "expert:noise=0.01"
+DEFAULT_EXPERT = "expert:noise=0.01"  # one rollout a song, its own noise executed and recorded
+DART_EXPERT = "expert"  # the default under DART: the noise is DART's, executed only; the labels are clean
+
+
+def default_expert(dart_noise: float = 0.0) -> str:
+    """Returns the expert `collect` uses when none is named: noise-free under DART (`dart_noise` > 0),
+    so that the recorded `action` is the clean one, else DEFAULT_EXPERT."""
+    return DART_EXPERT if dart_noise > 0 else DEFAULT_EXPERT
 COLLECTION_FILE = "meta/rp1m_collection.json"
 SONGS_FILE = "meta/rp1m_songs.json"
 _SHARD_MARK = "rp1m_shard.json"
@@ -239,7 +246,7 @@ def song_summary(marks: list[dict]) -> dict[str, dict]:
     return out
 
 
-def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
+def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
             root: Path | None = None, repo_id: str = F.REPO_ID, seed: int = 0,
             workers: int | None = None, ray_address: str | None = None,
             midi_dir: Path | None = None, progress: bool = True, dart_noise: float = 0.0,
@@ -248,7 +255,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably.
 
     `dart_noise` > 0: DART (the clean expert action is recorded as `action`, the executed noisy one
-    as `executed_action`); `transpose` > 0: later rollouts shifted by up to ± that many semitones;
+    as `executed_action`; with no `expert` named, `default_expert(dart_noise)`); `transpose` > 0: later rollouts shifted by up to ± that many semitones;
     `learner` (an actor spec): a DAgger round, the learner executing on a share 1 - `beta` of the steps
     (`learner_sha256` and `dagger_round` go into each episode's metadata).
     """
@@ -260,6 +267,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str = DEFAULT_EXPERT,
         raise Rp1mError(f"--transpose is at most 12 semitones (one octave), got {transpose}")
     if not songs:
         raise Rp1mError("no songs to collect")
+    expert = expert or default_expert(dart_noise)
     make_actor(expert)  # a bad expert spec fails here, once, not in every worker
     if learner:
         make_actor(learner)
