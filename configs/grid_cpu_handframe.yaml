@@ -13,7 +13,8 @@
 # the paper's inputs (bet_handframe_12_k8.json, bet_base_12_k8.json; one seed each, both still rising at 2k; 441 and 462
 # samples/s on one core, about 40 min a 12-song run with its two evaluations). DP-T keeps the paper's inputs (its hand frame is unmeasured) and
 # grid_cpu_dart_k8.yaml's budget.
-# A new results folder: the table refuses cells of two datasets. Regenerate with:
+# A new results folder: the table refuses cells of two datasets. Regenerate with (the expert: `expert`, collect's
+# default under --dart-noise since e20bdf9; before it, this line collected with expert:noise=0.01, another dataset):
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_mj41/dart-k8/rp1m --no-collect \
 #       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --runs runs/grid_hf20 --results benchmarks/results/grid_handframe
