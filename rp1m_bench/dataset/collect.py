@@ -41,14 +41,15 @@ from rp1m_bench.progress import progress_bar
 DEFAULT_EXPERT = "expert:noise=0.01"  # one rollout a song, its own noise executed and recorded
 DART_EXPERT = "expert"  # the default under DART: the noise is DART's, executed only; the labels are clean
 
+COLLECTION_FILE = "meta/rp1m_collection.json"
+SONGS_FILE = "meta/rp1m_songs.json"
+_SHARD_MARK = "rp1m_shard.json"
+
 
 def default_expert(dart_noise: float = 0.0) -> str:
     """Returns the expert `collect` uses when none is named: noise-free under DART (`dart_noise` > 0),
     so that the recorded `action` is the clean one, else DEFAULT_EXPERT."""
     return DART_EXPERT if dart_noise > 0 else DEFAULT_EXPERT
-COLLECTION_FILE = "meta/rp1m_collection.json"
-SONGS_FILE = "meta/rp1m_songs.json"
-_SHARD_MARK = "rp1m_shard.json"
 
 
 def default_root(repo_id: str = F.REPO_ID) -> Path:
@@ -255,7 +256,8 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably.
 
     `dart_noise` > 0: DART (the clean expert action is recorded as `action`, the executed noisy one
-    as `executed_action`; with no `expert` named, `default_expert(dart_noise)`); `transpose` > 0: later rollouts shifted by up to ± that many semitones;
+    as `executed_action`); with no `expert` named, `default_expert(dart_noise)`; `transpose` > 0:
+    later rollouts shifted by up to ± that many semitones;
     `learner` (an actor spec): a DAgger round, the learner executing on a share 1 - `beta` of the steps
     (`learner_sha256` and `dagger_round` go into each episode's metadata).
     """
