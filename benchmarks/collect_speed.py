@@ -93,9 +93,11 @@ def report_partial(args) -> None:
     total = len(resolve_songs([args.songs]))
     f1 = np.array([e["f1"] for m in done for e in m["episodes"]])
     cpu_total = sum(m["cpu_seconds"] for m in done)
+    # the expert the shards record (the command line's only when none finished)
+    expert = done[0]["episodes"][0]["expert"] if done else args.expert or default_expert(args.dart_noise)
     out = {
-        "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers,
-                     "expert": args.expert or default_expert(args.dart_noise), "dart_noise": args.dart_noise},
+        "settings": {"songs": total, "rollouts": args.rollouts, "workers": args.workers, "expert": expert,
+                     "dart_noise": args.dart_noise},
         **provenance(), "stopped_early": len(done) < total,
         "songs_finished": len(done), "minutes_to_last_finished": round(minutes, 2),
         "songs_per_minute": round(len(done) / minutes, 3) if minutes > 0 else None,

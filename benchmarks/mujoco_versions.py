@@ -2,7 +2,7 @@
 
 Usage: .venv/bin/python benchmarks/mujoco_versions.py [--versions 4.0.1 4.1.0] [--split train]
        [--subset N] [--json benchmarks/results/mujoco_versions.json] [--plot out.png]
-       .venv/bin/python benchmarks/mujoco_versions.py --collect K --subset N [--dart-noise 0.05] --json ...
+       .venv/bin/python benchmarks/mujoco_versions.py --collect K --subset N [--dart-noise 0.05] [--expert SPEC] --json ...
 
 The physics decides the scores (README, the pinned MuJoCo), and MuJoCo 4.1.0's release notes claim
 ~2.2x faster stepping on the Shadow Hand. This measures what a release does to this benchmark's
@@ -72,7 +72,8 @@ def run_all(versions: list[str], args, out_dir: Path) -> dict[str, Path]:
                 files[version] = out_dir / f"{_kind(args)}_{version}.json"
                 if args.collect:
                     cmd = [sys.executable, str(REPO / "benchmarks" / "collect_speed.py"), "--songs", str(args.subset),
-                           "--rollouts", str(args.collect), "--workers", "1", "--dart-noise", str(args.dart_noise)]
+                           "--rollouts", str(args.collect), "--workers", "1", "--dart-noise", str(args.dart_noise),
+                           "--expert", args.expert]
                 else:
                     cmd = [sys.executable, str(REPO / "benchmarks" / "experts.py"), "--split", args.split,
                            "--workers", "1", "--actors", "cold=expert", "warm=expert"] + (
@@ -188,6 +189,8 @@ def main() -> None:
     parser.add_argument("--collect", type=int, default=0, metavar="K",
                         help="time collect_speed.py with K rollouts per song of the first --subset pool songs instead")
     parser.add_argument("--dart-noise", type=float, default=0.05, help="--collect's DART noise")
+    parser.add_argument("--expert", default="expert:noise=0.01",
+                        help="--collect's expert (the default: the one mujoco_versions_collect25_r8.json ran)")
     args = parser.parse_args()
     if args.collect and not args.subset:
         parser.error("--collect needs --subset N (the first N pool songs)")
