@@ -15,7 +15,7 @@ drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for th
 songs; one arm, which must be the collection's recipe), e.g. a 150-song collection for a 12-song run.
 Redraw a report's figure without running anything: `--plot-only`. `--partial` records, for each arm
 whose training has not reached `--steps` (a run in flight or stopped), its learning curve so far and
-the scores of its last checkpoint, marked `"complete": false`; the same command without it resumes.
+the scores of its last checkpoint (`--curve-only`: not scored, None), marked `"complete": false`; the same command without it resumes.
 Each write re-reads `--out` and replaces only its own arm, so a `--partial` beside a running
 command keeps the other's finished arms.
 """
@@ -45,9 +45,10 @@ ARMS = {
 }
 
 
-def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, collect_s: float | None) -> dict:
+def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, collect_s: float | None,
+               score: bool = True) -> dict:
     """Returns an arm's record: its dataset, `train`, the learning curve in `history` and the
-    checkpoint's scores on both splits."""
+    checkpoint's scores on both splits (None for each without `score`)."""
     from rp1m_bench.dataset import episodes_table
     from rp1m_bench.evaluation import score_splits
     from rp1m_bench.music.splits import split_songs
@@ -57,7 +58,9 @@ def arm_record(arm: str, args, checkpoint: Path, history: list, train: dict, col
     table = episodes_table(root)
     songs = split_songs("train", args.songs)
     table = table[table["song_id"].isin(songs)]
-    scores = score_splits(checkpoint, None, 0, args.workers)
+    nothing = {"f1": None, "onset_f1": None}
+    scores = (score_splits(checkpoint, None, 0, args.workers) if score
+              else {"in_distribution": nothing, "out_of_distribution": nothing})
     evals = [h for h in history if "eval_f1" in h]
     eval_steps = {h["step"] for h in evals}
     return {
@@ -155,7 +158,8 @@ def partial_arm(arm: str, args) -> dict | None:
     if state["step"] >= args.steps:
         return None
     train = {"steps": state["step"], "samples_per_second": None, "wall_s": None}
-    return {**arm_record(arm, args, checkpoint, state["history"], train, None), "complete": False}
+    return {**arm_record(arm, args, checkpoint, state["history"], train, None, score=not args.curve_only),
+            "complete": False}
 
 
 def plot(report: dict, path: Path) -> None:
@@ -176,8 +180,10 @@ def plot(report: dict, path: Path) -> None:
     curve.legend(frameon=False, fontsize=8)
     names = list(report["arms"])
     x = range(len(names))
-    bars.bar([i - 0.2 for i in x], [report["arms"][n]["id_f1"] for n in names], 0.4, label="in-distribution")
-    bars.bar([i + 0.2 for i in x], [report["arms"][n]["ood_f1"] for n in names], 0.4, label="out-of-distribution")
+    f1 = {k: [float("nan") if report["arms"][n][k] is None else report["arms"][n][k] for n in names]
+          for k in ("id_f1", "ood_f1")}  # None: a --curve-only record, not scored
+    bars.bar([i - 0.2 for i in x], f1["id_f1"], 0.4, label="in-distribution")
+    bars.bar([i + 0.2 for i in x], f1["ood_f1"], 0.4, label="out-of-distribution")
     bars.set_xticks(list(x), [f"{n}\n{report['arms'][n]['train']['steps']} steps" for n in names], fontsize=8)
     bars.set(ylabel="key-press F1", title="at the last checkpoint")
     bars.legend(frameon=False, fontsize=8)
@@ -204,6 +210,8 @@ def main() -> None:
     parser.add_argument("--plot-only", action="store_true", help="redraw --out's figure from its JSON")
     parser.add_argument("--partial", action="store_true",
                         help="record unfinished arms as they stand (curve so far, last checkpoint's scores)")
+    parser.add_argument("--curve-only", action="store_true",
+                        help="with --partial: the curve only, the checkpoint not scored (its scores None)")
     args = parser.parse_args()
     report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
     if args.plot_only:
@@ -249,7 +257,7 @@ def main() -> None:
         write_file(args.out, lambda tmp: tmp.write_text(json.dumps(report, indent=1) + "\n"))
         plot(report, args.out.with_suffix(".png"))
         row = report["arms"][arm]
-        print(f"{arm}: ID {row['id_f1']:.3f}  OOD {row['ood_f1']:.3f}  "
+        print(f"{arm}: ID {row['id_f1'] or float('nan'):.3f}  OOD {row['ood_f1'] or float('nan'):.3f}  "
               f"(expert episodes F1 {row['dataset']['episode_f1_mean']:.3f})"
               + (f", partial: {row['train']['steps']} of {args.steps} steps" if args.partial else ""), flush=True)
 
