@@ -15,7 +15,8 @@ drawn in data_recipe_12.png (`--songs 150 --out .../data_recipe_150.json` for th
 songs; one arm, which must be the collection's recipe), e.g. a 150-song collection for a 12-song run.
 Redraw a report's figure without running anything: `--plot-only`. `--partial` records, for each arm
 whose training has not reached `--steps` (a run in flight or stopped), its learning curve so far and
-the scores of its last checkpoint (`--curve-only`: not scored, None), marked `"complete": false`; the same command without it resumes.
+the scores of its last checkpoint (`--curve-only`: not scored, None), marked `"complete": false`; the
+same command without it resumes.
 Each write re-reads `--out` and replaces only its own arm, so a `--partial` beside a running
 command keeps the other's finished arms.
 """
@@ -162,6 +163,11 @@ def partial_arm(arm: str, args) -> dict | None:
             "complete": False}
 
 
+def _f1(value: float | None) -> float:
+    """A recorded score, NaN for one not scored (a `--curve-only` record)."""
+    return float("nan") if value is None else value
+
+
 def plot(report: dict, path: Path) -> None:
     import matplotlib
 
@@ -180,10 +186,9 @@ def plot(report: dict, path: Path) -> None:
     curve.legend(frameon=False, fontsize=8)
     names = list(report["arms"])
     x = range(len(names))
-    f1 = {k: [float("nan") if report["arms"][n][k] is None else report["arms"][n][k] for n in names]
-          for k in ("id_f1", "ood_f1")}  # None: a --curve-only record, not scored
-    bars.bar([i - 0.2 for i in x], f1["id_f1"], 0.4, label="in-distribution")
-    bars.bar([i + 0.2 for i in x], f1["ood_f1"], 0.4, label="out-of-distribution")
+    bars.bar([i - 0.2 for i in x], [_f1(report["arms"][n]["id_f1"]) for n in names], 0.4, label="in-distribution")
+    bars.bar([i + 0.2 for i in x], [_f1(report["arms"][n]["ood_f1"]) for n in names], 0.4,
+             label="out-of-distribution")
     bars.set_xticks(list(x), [f"{n}\n{report['arms'][n]['train']['steps']} steps" for n in names], fontsize=8)
     bars.set(ylabel="key-press F1", title="at the last checkpoint")
     bars.legend(frameon=False, fontsize=8)
@@ -257,7 +262,7 @@ def main() -> None:
         write_file(args.out, lambda tmp: tmp.write_text(json.dumps(report, indent=1) + "\n"))
         plot(report, args.out.with_suffix(".png"))
         row = report["arms"][arm]
-        print(f"{arm}: ID {row['id_f1'] or float('nan'):.3f}  OOD {row['ood_f1'] or float('nan'):.3f}  "
+        print(f"{arm}: ID {_f1(row['id_f1']):.3f}  OOD {_f1(row['ood_f1']):.3f}  "
               f"(expert episodes F1 {row['dataset']['episode_f1_mean']:.3f})"
               + (f", partial: {row['train']['steps']} of {args.steps} steps" if args.partial else ""), flush=True)
 
