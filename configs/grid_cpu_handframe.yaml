@@ -11,9 +11,9 @@
 # the 10 BC-MLP cells about 15 CPU-hours. Each cell resumes from its run folder and lands as it finishes.
 # BeT takes the hand frame too: at 12 songs, 2k x 512 on the same frames, ID 0.322 / OOD 0.107 against 0.284 / 0.072 with
 # the paper's inputs (bet_handframe_12_k8.json, bet_base_12_k8.json; one seed each, both still rising at 2k; 441 and 462
-# samples/s on one core, about 40 min a 12-song run with its two evaluations). DP-T keeps the paper's inputs (its hand frame: a pilot at 12 songs begun, ID 0.140 against 0.111 at 750 steps,
-# dpt_{handframe,base}_12_k8.json, partial) and
-# grid_cpu_dart_k8.yaml's budget.
+# samples/s on one core, about 40 min a 12-song run with its two evaluations). DP-T takes the hand frame too (a pilot at 12 songs,
+# 1,500 x 1024: ID 0.146 / OOD 0.095 against 0.125 / 0.073 with the paper's inputs, dpt_{handframe,base}_12_k8.json, one seed
+# each) and grid_cpu_dart_k8.yaml's budget (2k x 1024, 2.05M samples a cell).
 # A new results folder: the table refuses cells of two datasets. Regenerate with (the expert: `expert`, collect's
 # default under --dart-noise since e20bdf9; before it, this line collected with expert:noise=0.01, another dataset):
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
@@ -32,4 +32,4 @@ dp-t:
   steps: 2000
   batch_size: 1024
   seeds: [0]
-  overrides: {lr_warmup_steps: 200}   # the config's 1,000 would be half of this run
+  overrides: {lr_warmup_steps: 200, goal_window: 12}   # warm-up: the config's 1,000 would be half of this run
