@@ -218,6 +218,8 @@ def main() -> None:
     parser.add_argument("--curve-only", action="store_true",
                         help="with --partial: the curve only, the checkpoint not scored (its scores None)")
     args = parser.parse_args()
+    if args.curve_only and not args.partial:
+        parser.error("--curve-only needs --partial (without it the arms train to --steps and are scored)")
     report = json.loads(args.out.read_text()) if args.out.exists() else {"arms": {}}
     if args.plot_only:
         plot(report, args.out.with_suffix(".png"))
