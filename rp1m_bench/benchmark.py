@@ -121,6 +121,26 @@ class GridSettings:
         return self.diffusion_inference if policy.startswith("dp") else None
 
 
+def _checkout(results: Path) -> Path | None:
+    """The git checkout holding a results folder (the nearest folder above it with a `.git`), or None."""
+    here = results.resolve()
+    return next((f for f in (here, *here.parents) if (f / ".git").exists()), None)
+
+
+def _recorded(path: Path, results: Path) -> str:
+    """A path as a results folder records it: relative to the checkout holding the folder, so that
+    committed results name no machine's folders and resolve from any working directory; absolute
+    outside a checkout or when the path lies outside it."""
+    base, path = _checkout(results), path.resolve()
+    return path.relative_to(base).as_posix() if base and path.is_relative_to(base) else str(path)
+
+
+def _resolved(recorded: str, results: Path) -> Path:
+    """The path `_recorded` wrote for a results folder."""
+    path, base = Path(recorded), _checkout(results)
+    return base / path if base and not path.is_absolute() else path
+
+
 def _write(path: Path, data: dict) -> None:
     write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=1) + "\n"))
 
@@ -155,7 +175,7 @@ def _rescore(cell: dict, path: Path, settings: GridSettings) -> dict | None:
     not depend on the physics) and writes it; None when the checkpoint is gone or is not the one the
     cell scored (trained again since)."""
     try:
-        folder = checkpoint_folder(Path(cell["checkpoint"]))
+        folder = checkpoint_folder(_resolved(cell["checkpoint"], settings.results))
         if checkpoint_sha256(folder) != cell["submission"]["checkpoint_sha256"]:
             return None
     except (Rp1mError, OSError):
@@ -211,7 +231,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset
     results = score_splits(run.out / "checkpoint", inference, EVAL_SEED, settings.workers, progress=settings.progress)
     submission = make_submission(run.out, method=method, inference=inference, results=results)
     cell = {"policy": policy, "songs": songs, "seed": seed, "eval_seed": EVAL_SEED, "grid": want,
-            "checkpoint": str(run.out / "checkpoint"),
+            "checkpoint": _recorded(run.out / "checkpoint", settings.results),
             "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
     _write(path, cell)
     return cell
@@ -313,7 +333,7 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
         path = results / "submissions" / name
         _write(path, cell["submission"])
         record = verification_record(cell["submission"], file_sha256(path), cell["submission"]["results"],
-                                     by=f"rp1m-bench benchmark ({results})",
+                                     by=f"rp1m-bench benchmark ({_recorded(results, results)})",
                                      eval_seed=cell.get("eval_seed", cell["seed"]))  # older cells: scored at their seed
         record["verified"] = cell["submission"].get("created", record["verified"])
         record["code_version"] = cell["submission"]["code_version"]
@@ -322,7 +342,7 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
     if at_seed:
         actors = {f["policy"]: {"id": f["results"]["in_distribution"]["f1"], "ood": f["results"]["out_of_distribution"]["f1"]}
                   for f in at_seed}
-        _write(results / "floors.json", {"source": str(results / "cells"), "eval_seed": EVAL_SEED, "actors": actors,
+        _write(results / "floors.json", {"source": _recorded(results / "cells", results), "eval_seed": EVAL_SEED, "actors": actors,
                                          "mujoco": sorted({str(_release(f)) for f in at_seed})})
 
 

@@ -171,6 +171,7 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     from rp1m_bench import benchmark
     from rp1m_bench.errors import Rp1mError
 
+    (tmp_path / ".git").mkdir()  # a checkout: the results record its paths relative to it
     settings = benchmark.GridSettings(policies=["bc-mlp"], songs=[2, 3], steps=3, root=world["root"], runs=tmp_path / "runs",
                                  results=tmp_path / "results", batch_size=16, workers=1, progress=False)
     out = benchmark.run_grid(settings)
@@ -185,8 +186,16 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     assert cell["submission"]["results"]["in_distribution"]["f1"] == next(
         r["f1"] for r in rows if (r["policy"], r["songs"], r["split"]) == ("bc-mlp", 2, "id"))
     # the cell's submission verifies against its checkpoint
-    verify(tmp_path / "results" / "submissions" / "bc-mlp-2-s0.json", Path(cell["checkpoint"]), workers=1,
+    verify(tmp_path / "results" / "submissions" / "bc-mlp-2-s0.json", tmp_path / cell["checkpoint"], workers=1,
            progress=False)
+    # ... and the results name no machine's folders: paths are relative to the checkout holding them
+    assert cell["checkpoint"] == "runs/bc-mlp-2-s0/checkpoint"
+    assert json.loads((tmp_path / "results" / "verified" / "bc-mlp-2-s0.json").read_text())["by"] == \
+        "rp1m-bench benchmark (results)"
+    assert json.loads((tmp_path / "results" / "floors.json").read_text())["source"] == "results/cells"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # the recorded checkpoint resolves against the checkout, not the working directory
 
     def no_training(*args, **kwargs):
         raise AssertionError("a finished cell was trained again")
