@@ -32,7 +32,7 @@ from rp1m_bench.dataset import (
     episodes_table,
 )
 from rp1m_bench.errors import Rp1mError
-from rp1m_bench.evaluation import SPLITS, evaluate, mean_metrics, score_splits
+from rp1m_bench.evaluation import SPLITS, check_inference, evaluate, mean_metrics, score_splits
 from rp1m_bench.evaluation.paper import paper_f1
 from rp1m_bench.evaluation.submission import (
     EVAL_SEED,
@@ -110,6 +110,9 @@ class GridSettings:
     collect: bool = True  # collect the songs the dataset lacks first (the default expert), so one command suffices
     rollouts: int = 2
     budgets: dict[str, Budget] = field(default_factory=dict)  # per policy, over the values above (`load_budgets`)
+
+    def __post_init__(self) -> None:
+        check_inference(self.diffusion_inference)  # before hours of training, not at scoring
 
     def budget(self, policy: str) -> Budget:
         """The steps, batch size, seeds and config overrides one policy trains with."""

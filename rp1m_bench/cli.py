@@ -302,7 +302,7 @@ def _cmd_benchmark(args) -> int:
     settings = GridSettings(
         policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
         runs=args.runs, results=args.results, batch_size=args.batch_size,
-        diffusion_inference=None if args.diffusion_inference == "ddpm" else args.diffusion_inference,
+        diffusion_inference=args.diffusion_inference,
         workers=args.workers, overrides=dict(_parse_override(o) for o in args.set or []),
         collect=not args.no_collect, rollouts=args.rollouts,
         budgets=load_budgets(args.budgets) if args.budgets else {},

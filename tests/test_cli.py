@@ -60,12 +60,31 @@ def test_user_folder_batch_reports_bad_files_and_keeps_the_rest(tmp_path, capsys
         (["songs", "--split", "train", "--subset", "13"], "nested sizes"),
         (["songs", "--songs", "music21:bach/nope#0"], "no score or MIDI file named 'bach/nope'"),
         (["songs", "--midi-dir", "/nonexistent/folder"], "is not a folder"),
+        (["benchmark", "--policies", "dp-t", "--songs", "12", "--diffusion-inference", "ddim", "--no-collect"],
+         "inference 'ddim': expected ddpm or ddim-N"),  # refused before any training, not at scoring
     ],
 )
 def test_bad_input_exits_non_zero_with_one_message(capsys, argv, message):
     code, _, err = run(capsys, *argv)
     assert code != 0 and message in err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("mode", ["ddpm", "ddim-10"])
+def test_benchmark_acts_with_the_inference_asked_for(capsys, monkeypatch, mode):
+    """`--diffusion-inference ddpm` reaches the grid as ddpm, not as the checkpoint's own mode."""
+    from rp1m_bench import benchmark
+    from rp1m_bench.errors import Rp1mError
+
+    seen = []
+
+    def grid(settings):
+        seen.append(settings)
+        raise Rp1mError("stop")
+
+    monkeypatch.setattr(benchmark, "run_grid", grid)
+    code, _, _ = run(capsys, "benchmark", "--policies", "dp-t", "--songs", "12", "--diffusion-inference", mode)
+    assert code == 2 and seen[0].inference("dp-t") == mode and seen[0].inference("bc-mlp") is None
 
 
 def test_console_script_is_installed():

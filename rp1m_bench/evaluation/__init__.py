@@ -6,6 +6,7 @@ from rp1m_bench.evaluation.evaluator import (
     SPLITS,
     SUBMITTED_METRICS,
     SongResult,
+    check_inference,
     evaluate,
     evaluate_song,
     mean_metrics,
@@ -22,7 +23,7 @@ from rp1m_bench.evaluation.metrics import (
 )
 
 __all__ = [
-    "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "episode_metrics", "evaluate", "evaluate_song",
+    "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "check_inference", "episode_metrics", "evaluate", "evaluate_song",
     "key_press_f1", "mean_metrics", "onset_f1", "per_step_prf", "policy_actor_spec", "rollout_metrics",
     "score_splits", "sustain_f1",
 ]

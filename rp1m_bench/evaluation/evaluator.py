@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -127,9 +128,16 @@ def evaluate(
     return [results[s] for s in song_ids]
 
 
+def check_inference(inference: str | None) -> str | None:
+    """Returns a diffusion inference mode — None (the checkpoint's own), ddpm, or ddim-N — or raises naming it."""
+    if inference is not None and not re.fullmatch(r"ddpm|ddim-[1-9][0-9]*", inference):
+        raise Rp1mError(f"inference {inference!r}: expected ddpm or ddim-N (N >= 1 denoising steps)")
+    return inference
+
+
 def policy_actor_spec(checkpoint: Path, inference: str | None) -> str:
     """Returns the actor spec of a policy checkpoint acting with `inference` (None, ddpm, ddim-N)."""
-    if inference is None:
+    if check_inference(inference) is None:
         return f"policy:{checkpoint}"
     if inference == "ddpm":
         return f"policy:{checkpoint},inference=ddpm"
