@@ -7,16 +7,18 @@ no folder, only folder.old; `recover(folder)`, called before a folder is read or
 it back. Killed while staging, the staging folder is a leftover that `recover` deletes.
 
 A single file (a cache entry, a result JSON) is written under a temporary name and renamed into
-place in one step (`write_file`): readers see the old file or the new one, never half of one.
+place in one step (`write_file`; `write_json` for the project's JSON files): readers see the old
+file or the new one, never half of one.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import uuid
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 
 def staging(folder: Path) -> Path:
@@ -68,3 +70,8 @@ def write_file(path: Path, write: Callable[[Path], None]) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Writes `data` as the project's JSON files are written (indent 1, a final newline), atomically."""
+    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=1) + "\n"))

@@ -21,7 +21,7 @@ import numpy as np
 from policies import REGISTRY, make_config
 from policies.checkpoint import checkpoint_folder
 from rp1m_bench.actors import FLOORS
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import (
     DatasetMissing,
@@ -144,10 +144,6 @@ def _resolved(recorded: str, results: Path) -> Path:
     return base / path if base and not path.is_absolute() else path
 
 
-def _write(path: Path, data: dict) -> None:
-    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=1) + "\n"))
-
-
 def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:
     out = {"policy": actor, "seed": seed, "code_version": code_version(), "results": {}}
     for split, key in SPLIT_KEYS.items():
@@ -187,7 +183,7 @@ def _rescore(cell: dict, path: Path, settings: GridSettings) -> dict | None:
     results = score_splits(folder, inference, EVAL_SEED, settings.workers, progress=settings.progress)
     cell = {**cell, "eval_seed": EVAL_SEED, "submission": make_submission(
         folder, method=cell["submission"]["method"], inference=inference, results=results)}
-    _write(path, cell)
+    write_json(path, cell)
     return cell
 
 
@@ -221,7 +217,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset
     if cell is not None and cell.get("grid") == want:
         if cell["submission"]["method"] != method:
             cell["submission"]["method"] = method
-            _write(path, cell)
+            write_json(path, cell)
         if _current(cell):
             return cell
         rescored = _rescore(cell, path, settings)
@@ -236,7 +232,7 @@ def run_cell(settings: GridSettings, policy: str, songs: int, seed: int, dataset
     cell = {"policy": policy, "songs": songs, "seed": seed, "eval_seed": EVAL_SEED, "grid": want,
             "checkpoint": _recorded(run.out / "checkpoint", settings.results),
             "train_samples_per_second": round(run.samples_per_second, 1), "submission": submission}
-    _write(path, cell)
+    write_json(path, cell)
     return cell
 
 
@@ -334,18 +330,18 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
     for cell in cells:
         name = f"{cell['policy']}-{cell['songs']}-s{cell['seed']}.json"
         path = results / "submissions" / name
-        _write(path, cell["submission"])
+        write_json(path, cell["submission"])
         record = verification_record(cell["submission"], file_sha256(path), cell["submission"]["results"],
                                      by=f"rp1m-bench benchmark ({_recorded(results, results)})",
                                      eval_seed=cell.get("eval_seed", cell["seed"]))  # older cells: scored at their seed
         record["verified"] = cell["submission"].get("created", record["verified"])
         record["code_version"] = cell["submission"]["code_version"]
-        _write(results / "verified" / name, record)
+        write_json(results / "verified" / name, record)
     at_seed = [f for f in floors if f["seed"] == EVAL_SEED]
     if at_seed:
         actors = {f["policy"]: {"id": f["results"]["in_distribution"]["f1"], "ood": f["results"]["out_of_distribution"]["f1"]}
                   for f in at_seed}
-        _write(results / "floors.json", {"source": _recorded(results / "cells", results), "eval_seed": EVAL_SEED, "actors": actors,
+        write_json(results / "floors.json", {"source": _recorded(results / "cells", results), "eval_seed": EVAL_SEED, "actors": actors,
                                          "mujoco": sorted({str(_release(f)) for f in at_seed})})
 
 
@@ -390,7 +386,7 @@ def run_grid(settings: GridSettings) -> dict:
         for seed in seeds:
             path = settings.results / "cells" / f"{actor}-s{seed}.json"
             if not path.exists():  # one of another release is scored again with the table's cells below
-                _write(path, _floor_cell(actor, seed, settings.workers, settings.progress))
+                write_json(path, _floor_cell(actor, seed, settings.workers, settings.progress))
     for p in settings.policies:
         for n in settings.songs:
             for s in settings.budget(p).seeds:
@@ -406,7 +402,7 @@ def run_grid(settings: GridSettings) -> dict:
         if cell["policy"] in FLOORS:
             if not _current(cell):
                 cell = _floor_cell(cell["policy"], cell["seed"], settings.workers, settings.progress)
-                _write(path, cell)
+                write_json(path, cell)
             floors.append(cell)
         elif "grid" in cell:
             if not _current(cell):
@@ -421,6 +417,6 @@ def run_grid(settings: GridSettings) -> dict:
     write_leaderboard_entries(settings.results, cells, floors)
     (settings.results / "table.md").write_text(markdown(rows, settings, dataset, cells + floors))
     # each row carries its own budget (steps, batch size, seeds, inference, overrides)
-    _write(settings.results / "table.json", {"dataset": dataset, "rows": rows})
+    write_json(settings.results / "table.json", {"dataset": dataset, "rows": rows})
     plot(rows, settings.results / "f1_vs_songs.png")
     return {"rows": rows, "dataset": dataset}

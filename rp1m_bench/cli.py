@@ -8,6 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from rp1m_bench.atomic import write_json
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.progress import console as _console
 from rp1m_bench.progress import report_errors as _report_errors
@@ -108,7 +109,7 @@ def _cmd_eval(args) -> int:
         not args.no_floors, args.midi_dir, config, progress=not args.json, ray_address=args.ray_address,
     )
     if args.out:
-        Path(args.out).write_text(json.dumps(report, indent=2))
+        write_json(Path(args.out), report)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
@@ -323,8 +324,7 @@ def _cmd_leaderboard(args) -> int:
     if args.leaderboard_command == "submit":
         data = leaderboard.make_submission(args.checkpoint, args.method, args.inference, args.workers, progress=True)
         out = args.out or Path("leaderboard/submissions") / f"{Path(args.checkpoint).name}.json"
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(data, indent=1) + "\n")
+        write_json(out, data)
         print(json.dumps({"submission": str(out), "id_f1": data["results"]["in_distribution"]["f1"],
                           "ood_f1": data["results"]["out_of_distribution"]["f1"]}, indent=2))
     elif args.leaderboard_command == "verify":

@@ -1,5 +1,7 @@
 """The one atomic folder swap: a kill at any moment leaves a whole folder, and `recover` finds it."""
 
+import json
+
 import pytest
 
 from rp1m_bench.atomic import recover, staging, swap_in
@@ -59,3 +61,14 @@ def test_a_file_write_that_fails_keeps_the_old_file_and_leaves_nothing(tmp_path)
     with pytest.raises(Killed):
         write_file(path, half)
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["entry.json"]
+
+
+def test_json_is_written_in_one_format_and_a_value_json_cannot_hold_keeps_the_old_file(tmp_path):
+    from rp1m_bench.atomic import write_json
+
+    path = tmp_path / "sub" / "state.json"
+    write_json(path, {"rounds": [1]})
+    assert path.read_text() == '{\n "rounds": [\n  1\n ]\n}\n'
+    with pytest.raises(TypeError):
+        write_json(path, {"rounds": object()})
+    assert json.loads(path.read_text()) == {"rounds": [1]} and [p.name for p in path.parent.iterdir()] == ["state.json"]

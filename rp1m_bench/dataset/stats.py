@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.atomic import write_json
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.convert import _key_down_fraction
 from rp1m_bench.dataset.frames import read_columns
@@ -78,5 +78,5 @@ def plot_statistics(stats: dict, out: Path) -> list[Path]:
         fig.tight_layout()
         fig.savefig(paths[-1], dpi=120)
         plt.close(fig)
-    (out / "stats.json").write_text(json.dumps(stats, indent=1))
+    write_json(out / "stats.json", stats)
     return [*paths, out / "stats.json"]

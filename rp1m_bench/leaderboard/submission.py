@@ -22,7 +22,7 @@ from pathlib import Path
 from safetensors import safe_open
 
 from policies.checkpoint import MODEL_FILE, checkpoint_folder, read_meta
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import SPLITS, SUBMITTED_METRICS, score_splits
 from rp1m_bench.evaluation.submission import (
@@ -160,6 +160,5 @@ def verify(submission: Path, checkpoint: Path, workers: int | None = None, progr
     check_scores(data, measured)
     if records is not None:
         record = verification_record(data, file_sha256(submission), measured, by="rp1m-bench leaderboard verify")
-        write_file(Path(records) / f"{Path(submission).stem}.json",
-                   lambda tmp: tmp.write_text(json.dumps(record, indent=1) + "\n"))
+        write_json(Path(records) / f"{Path(submission).stem}.json", record)
     return measured

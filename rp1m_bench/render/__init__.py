@@ -6,9 +6,9 @@ return matplotlib Figures, and `render(song, actor, out)` writes all three files
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from rp1m_bench.atomic import write_json
 from rp1m_bench.render import audio as sound
 from rp1m_bench.render.figures import fingering_figure, piano_roll, save, struck_notes
 from rp1m_bench.render.performance import Performance, RendererMissing, record
@@ -42,7 +42,7 @@ def render(song_id: str, actor: str, out: Path, seed: int = 0, video: bool = Tru
         problems.append(perf.frame_error or "no frames rendered")
     summary = {"song": perf.song_id, "actor": perf.actor, "seed": perf.seed, "steps": len(perf.pressed),
                "metrics": perf.metrics, "notes": struck_notes(perf), "files": written, "problems": problems}
-    (out / "performance.json").write_text(json.dumps(summary, indent=1))
+    write_json(out / "performance.json", summary)
     summary["files"]["summary"] = str(out / "performance.json")
     return summary
 

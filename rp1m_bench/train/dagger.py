@@ -19,6 +19,7 @@ import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from rp1m_bench.atomic import write_json
 from rp1m_bench.dataset import collect, dataset_root, episodes_table
 from rp1m_bench.dataset.collect import merge_datasets
 from rp1m_bench.errors import Rp1mError
@@ -122,7 +123,7 @@ def run_dagger(settings: DaggerSettings) -> dict:
             sources.append(out / f"round-{r}" / "rp1m")
         run = _train(settings, root, settings.steps + r * settings.steps_per_round)
         state["rounds"].append(_record(settings, r, root, run))
-        state_path.write_text(json.dumps(state, indent=1) + "\n")
+        write_json(state_path, state)
         if settings.score:
             plot_dagger(state["rounds"], out / "dagger.png", title=dagger_title(config))
     return state

@@ -31,7 +31,7 @@ from policies.base import make_ema
 from policies.checkpoint import CheckpointError, read_meta, save_policy
 from policies.normalizer import Normalizer
 from rp1m_bench import precision
-from rp1m_bench.atomic import recover
+from rp1m_bench.atomic import recover, write_json
 from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
 from rp1m_bench.dataset import content_sha256, dataset_root, episodes_table, open_dataset
 from rp1m_bench.dataset.frames import FrameStore, Horizons
@@ -268,7 +268,7 @@ def _save(run: _Run) -> None:
                 files={TRAINING_STATE: {k: v.detach().cpu().contiguous() for k, v in tensors.items()},
                        TRAINING_STATE_JSON: state},
                 step=run.step, **run.meta)
-    (run.out / "history.json").write_text(json.dumps(run.history, indent=1))
+    write_json(run.out / "history.json", run.history)
 
 
 def _evaluate(run: _Run) -> dict:

@@ -17,7 +17,7 @@ import torch
 from safetensors.torch import load_file, save_file
 
 from rp1m_bench.actors.specialist import META_FILE, WEIGHTS_FILE, ActionScale, GreedyActor
-from rp1m_bench.atomic import recover
+from rp1m_bench.atomic import recover, write_json
 from rp1m_bench.checkpoint import write_atomically
 from rp1m_bench.env import EnvConfig, PianoEnv
 from rp1m_bench.errors import Rp1mError
@@ -113,7 +113,7 @@ def train_specialist(
     rate = (step - start_step) / max(time.perf_counter() - start, 1e-9)
     _write_specialist(out, agent, {"song": song, "steps": step, "seed": seed, "fingering_reward": fingering_reward,
                                    "config": config.to_json(), "obs_dim": obs_dim, "act_dim": act_dim})
-    (out / "history.json").write_text(json.dumps(state["history"], indent=2))
+    write_json(out / "history.json", state["history"])
     if run is not None:
         run.finish()
     return SpecialistResult(song, step, state["history"], out, rate)
