@@ -225,9 +225,9 @@ def main() -> None:
         plot(report, args.out.with_suffix(".png"))
         return
     from policies import make_config
-    from rp1m_bench.cli import _parse_override  # the CLI's --set: yaml values
+    from rp1m_bench.config import parse_overrides  # the CLI's --set: yaml values
 
-    args.overrides = dict(_parse_override(o) for o in args.set)
+    args.overrides = parse_overrides(args.set)
     # the policy's config: a bad policy or --set key fails here, before any collection
     args.batch_size = make_config(args.policy, args.overrides).batch_size
     before = report.get("settings", {})

@@ -32,7 +32,7 @@ from rp1m_bench.dataset import (
     episodes_table,
 )
 from rp1m_bench.errors import Rp1mError
-from rp1m_bench.evaluation import SPLITS, check_inference, evaluate, mean_metrics, score_splits
+from rp1m_bench.evaluation import SPLITS, check_inference, score_actor, score_splits
 from rp1m_bench.evaluation.paper import paper_f1
 from rp1m_bench.evaluation.submission import (
     EVAL_SEED,
@@ -145,12 +145,8 @@ def _resolved(recorded: str, results: Path) -> Path:
 
 
 def _floor_cell(actor: str, seed: int, workers: int | None, progress: bool = False) -> dict:
-    out = {"policy": actor, "seed": seed, "code_version": code_version(), "results": {}}
-    for split, key in SPLIT_KEYS.items():
-        scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=progress)
-        out["results"][key] = {**{k: v for k, v in mean_metrics(scored).items() if k in ("f1", "onset_f1")},
-                               "songs": [{"song": r.song, "f1": r.metrics.get("f1")} for r in scored]}
-    return out
+    return {"policy": actor, "seed": seed, "code_version": code_version(),
+            "results": score_actor(actor, seed, workers, progress)}
 
 
 def recipe(dataset: dict) -> str:

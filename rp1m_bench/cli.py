@@ -9,6 +9,7 @@ import warnings
 from pathlib import Path
 
 from rp1m_bench.atomic import write_json
+from rp1m_bench.config import parse_overrides
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.progress import console as _console
 from rp1m_bench.progress import report_errors as _report_errors
@@ -156,7 +157,7 @@ def _fmt(value) -> str:
 def _cmd_specialist(args) -> int:
     if not (args.song or args.songs):
         raise Rp1mError("specialist train needs --song ID (or --songs ID ...)")
-    overrides = dict(_parse_override(o) for o in args.set or [])
+    overrides = parse_overrides(args.set)
     from rp1m_bench.train.specialist import train_specialists
 
     results = train_specialists(
@@ -165,15 +166,6 @@ def _cmd_specialist(args) -> int:
     )
     print(json.dumps(results, indent=2))
     return 1 if any("error" in r for r in results.values()) else 0
-
-
-def _parse_override(text: str) -> tuple[str, object]:
-    import yaml
-
-    key, sep, value = text.partition("=")
-    if not sep:
-        raise Rp1mError(f"--set takes key=value, got {text!r}")
-    return key, yaml.safe_load(value)
 
 
 # -- dataset ----------------------------------------------------------------------------------
@@ -258,7 +250,7 @@ def _cmd_convert(args) -> int:
 def _cmd_train(args) -> int:
     from rp1m_bench.train import TrainSettings, train
 
-    overrides = dict(_parse_override(o) for o in args.set or [])
+    overrides = parse_overrides(args.set)
     settings = TrainSettings(
         policy=args.policy, songs=args.songs, steps=args.steps, seed=args.seed,
         out=args.out or Path(f"runs/{args.policy}-{args.songs}-s{args.seed}"), root=args.root,
@@ -287,7 +279,7 @@ def _cmd_dagger(args) -> int:
         out=args.out or Path(f"runs/dagger-{args.policy}-{args.songs}-s{args.seed}"), beta=args.beta,
         beta_decay=args.beta_decay, rollouts=args.rollouts, expert=args.expert_spec, steps=args.steps,
         steps_per_round=args.steps_per_round, seed=args.seed, batch_size=args.batch_size,
-        overrides=dict(_parse_override(o) for o in args.set or []), workers=args.workers, progress=not args.json,
+        overrides=parse_overrides(args.set), workers=args.workers, progress=not args.json,
     )
     report = run_dagger(settings)
     print(json.dumps(report["rounds"], indent=2))
@@ -304,7 +296,7 @@ def _cmd_benchmark(args) -> int:
         policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
         runs=args.runs, results=args.results, batch_size=args.batch_size,
         diffusion_inference=args.diffusion_inference,
-        workers=args.workers, overrides=dict(_parse_override(o) for o in args.set or []),
+        workers=args.workers, overrides=parse_overrides(args.set),
         collect=not args.no_collect, rollouts=args.rollouts,
         budgets=load_budgets(args.budgets) if args.budgets else {},
     )

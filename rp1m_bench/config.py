@@ -24,6 +24,17 @@ def configs_dir() -> Path:
     return Path(os.environ.get("RP1M_CONFIGS", Path(__file__).resolve().parents[1] / "configs"))
 
 
+def parse_overrides(texts: list[str] | None) -> dict:
+    """The config overrides of `--set key=value ...` (values read as YAML: 1e-3, true, [1, 2])."""
+    out = {}
+    for text in texts or []:
+        key, sep, value = text.partition("=")
+        if not sep or not key:
+            raise Rp1mError(f"--set takes key=value, got {text!r}")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
 def read_yaml(path: Path) -> Any:
     """Returns a YAML file's contents (None for an empty file); Rp1mError names the file otherwise."""
     path = Path(path)

@@ -62,6 +62,8 @@ def test_user_folder_batch_reports_bad_files_and_keeps_the_rest(tmp_path, capsys
         (["songs", "--midi-dir", "/nonexistent/folder"], "is not a folder"),
         (["benchmark", "--policies", "dp-t", "--songs", "12", "--diffusion-inference", "ddim", "--no-collect"],
          "inference 'ddim': expected ddpm or ddim-N"),  # refused before any training, not at scoring
+        (["benchmark", "--policies", "bc-mlp", "--songs", "12", "--set", "lr", "--no-collect"],
+         "--set takes key=value, got 'lr'"),
     ],
 )
 def test_bad_input_exits_non_zero_with_one_message(capsys, argv, message):

@@ -11,6 +11,7 @@ from rp1m_bench.evaluation.evaluator import (
     evaluate_song,
     mean_metrics,
     policy_actor_spec,
+    score_actor,
     score_splits,
 )
 from rp1m_bench.evaluation.metrics import (
@@ -25,5 +26,5 @@ from rp1m_bench.evaluation.metrics import (
 __all__ = [
     "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "check_inference", "episode_metrics", "evaluate", "evaluate_song",
     "key_press_f1", "mean_metrics", "onset_f1", "per_step_prf", "policy_actor_spec", "rollout_metrics",
-    "score_splits", "sustain_f1",
+    "score_actor", "score_splits", "sustain_f1",
 ]

@@ -148,13 +148,20 @@ def score_splits(checkpoint: Path, inference: str | None, seed: int, workers: in
                  progress: bool = False, ray_address: str | None = None) -> dict:
     """Returns a policy checkpoint's per-song and mean scores on the in- and out-of-distribution
     splits (the results block of a leaderboard submission); raises when a song fails."""
+    return score_actor(policy_actor_spec(checkpoint, inference), seed, workers, progress, ray_address)
+
+
+def score_actor(actor: str, seed: int, workers: int | None, progress: bool = False,
+                ray_address: str | None = None) -> dict:
+    """Returns an actor's per-song and mean scores on the in- and out-of-distribution splits;
+    raises when a song fails."""
     results = {}
     for key, split in SPLITS.items():
-        scored = evaluate(policy_actor_spec(checkpoint, inference), split_songs(split), seed=seed,
-                          workers=workers, progress=progress, ray_address=ray_address)
+        scored = evaluate(actor, split_songs(split), seed=seed, workers=workers, progress=progress,
+                          ray_address=ray_address)
         failed = [r for r in scored if r.error]
         if failed:
-            raise Rp1mError(f"evaluating {checkpoint} failed on {failed[0].song}: {failed[0].error}")
+            raise Rp1mError(f"evaluating {actor} failed on {failed[0].song}: {failed[0].error}")
         means = mean_metrics(scored)
         results[key] = {
             **{k: means[k] for k in SUBMITTED_METRICS},
