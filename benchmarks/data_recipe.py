@@ -32,7 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, expert_cpu_seconds, provenance  # noqa: E402
 
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 
 # arm -> (expert spec, rollouts per song, DART noise, transposition limit in semitones)
 ARMS = {
@@ -261,7 +261,7 @@ def main() -> None:
             on_disk = json.loads(args.out.read_text())["arms"]
             report["arms"] = {**on_disk, arm: report["arms"][arm]}
         report.update(provenance())
-        write_file(args.out, lambda tmp: tmp.write_text(json.dumps(report, indent=1) + "\n"))
+        write_json(args.out, report)
         plot(report, args.out.with_suffix(".png"))
         row = report["arms"][arm]
         print(f"{arm}: ID {_f1(row['id_f1']):.3f}  OOD {_f1(row['ood_f1']):.3f}  "

@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
 from rp1m_bench.actors.expert import make_expert_actor
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.env import EnvConfig, PianoEnv, piano_env
 from rp1m_bench.evaluation.metrics import rollout_metrics
 from rp1m_bench.experts import planned, refine, tracker
@@ -219,7 +219,7 @@ def main() -> None:
               + ", ".join(f"{p} {v:.2f} ms" for p, v in r["ms_per_step"].items()), flush=True)
     data = {"results": results, "settings": vars(args) | {"json": str(args.json), "plot": str(args.plot),
                                                           "songs": songs}, **provenance()}
-    write_file(args.json, lambda tmp: tmp.write_text(json.dumps(data, indent=2)))
+    write_json(args.json, data)
     if args.plot:
         plot(results, args.plot)
 

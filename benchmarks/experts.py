@@ -49,7 +49,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.evaluation.evaluator import SongResult, evaluate_song
 from rp1m_bench.music.splits import split_songs
 from rp1m_bench.parallel import fan_out
@@ -144,10 +144,6 @@ def plot_cost(per_song: dict[str, list[dict]], path: str, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def write_json(path: Path, data: dict) -> None:
-    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2)))
 
 
 def print_comparisons(comparisons: dict, reference: str) -> None:

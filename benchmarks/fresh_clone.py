@@ -14,7 +14,6 @@ says whether the working tree this script ran from had uncommitted changes.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import subprocess
@@ -27,7 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 
 PYTEST_SUMMARY = re.compile(r"=* ?(?P<counts>\d+ \w+(?:, \d+ \w+)*) in (?P<seconds>[\d.]+)s")
 
@@ -102,7 +101,7 @@ def main() -> None:
         **info,
         "commit": commit, "dirty": False, "script_tree_dirty": info["dirty"],
     }
-    write_file(out, lambda tmp: tmp.write_text(json.dumps(result, indent=2) + "\n"))
+    write_json(out, result)
     print(f"setup {setup_s / 60:.1f} min, make {args.target} {target_s / 60:.1f} min (rc {rc}) -> {out}")
     sys.exit(0 if setup_rc == 0 and rc == 0 else 1)
 

@@ -23,7 +23,7 @@ from threadpoolctl import threadpool_limits
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import provenance  # noqa: E402
 
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.experts import PlannedExpert
 from rp1m_bench.music.library import load_song
 from rp1m_bench.music.splits import split_songs
@@ -77,7 +77,7 @@ def main() -> None:
     if args.json:
         result = {"benchmark": "ik_speed", "settings": vars(args) | {"json": str(args.json)},
                   **provenance(), "summary": summary, "songs": rows}
-        write_file(args.json, lambda tmp: tmp.write_text(json.dumps(result, indent=1) + "\n"))
+        write_json(args.json, result)
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from experts import paired  # noqa: E402
 from record import REPO, package_version, provenance  # noqa: E402
 
-from rp1m_bench.atomic import write_file
+from rp1m_bench.atomic import write_json
 from rp1m_bench.evaluation.evaluator import SongResult
 
 DM_CONTROL = {"4.0.1": "1.0.52", "4.1.0": "1.0.53", "4.2.0": "1.0.54"}  # the dm-control built for each
@@ -210,7 +210,7 @@ def main() -> None:
                     "actors": {"cold": "expert", "warm": "expert"}, "workers_per_version": 1,
                     "schedule": "one experts.py run per release, all at once"}
         result = {"settings": settings, **compare(files), "provenance": provenance()}
-    write_file(args.json, lambda tmp: tmp.write_text(json.dumps(result, indent=1)))
+    write_json(args.json, result)
     if args.plot and not args.collect:
         plot(files, args.plot)
     print(json.dumps({k: v for k, v in result.items() if k.startswith("paired")}, indent=1))

@@ -12,6 +12,7 @@ the same way. The table is the mean over seeds.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -126,7 +127,7 @@ class GridSettings:
 
 def _checkout(results: Path) -> Path | None:
     """The git checkout holding a results folder (the nearest folder above it with a `.git`), or None."""
-    here = results.resolve()
+    here = Path(os.path.abspath(results))  # not resolve(): a symlinked runs/ inside the checkout stays inside
     return next((f for f in (here, *here.parents) if (f / ".git").exists()), None)
 
 
@@ -134,7 +135,7 @@ def _recorded(path: Path, results: Path) -> str:
     """A path as a results folder records it: relative to the checkout holding the folder, so that
     committed results name no machine's folders and resolve from any working directory; absolute
     outside a checkout or when the path lies outside it."""
-    base, path = _checkout(results), path.resolve()
+    base, path = _checkout(results), Path(os.path.abspath(path))
     return path.relative_to(base).as_posix() if base and path.is_relative_to(base) else str(path)
 
 

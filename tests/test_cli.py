@@ -64,6 +64,8 @@ def test_user_folder_batch_reports_bad_files_and_keeps_the_rest(tmp_path, capsys
          "inference 'ddim': expected ddpm or ddim-N"),  # refused before any training, not at scoring
         (["benchmark", "--policies", "bc-mlp", "--songs", "12", "--set", "lr", "--no-collect"],
          "--set takes key=value, got 'lr'"),
+        (["benchmark", "--policies", "bc-mlp", "--songs", "12", "--set", "=1", "--no-collect"],
+         "--set takes key=value, got '=1'"),
     ],
 )
 def test_bad_input_exits_non_zero_with_one_message(capsys, argv, message):

@@ -175,7 +175,7 @@ def _resume(ckpt: Path, song: str, fingering_reward: str, agent: DroQ, buffer: R
 def _write_specialist(out: Path, agent: DroQ, meta: dict) -> None:
     """Writes the actor alone (what `--actor specialist:DIR` loads)."""
     save_file({k: v.contiguous() for k, v in agent.actor.state_dict().items()}, str(out / WEIGHTS_FILE))
-    (out / META_FILE).write_text(json.dumps(meta, indent=2))
+    write_json(out / META_FILE, meta)
 
 
 def _save_checkpoint(ckpt: Path, agent: DroQ, buffer: ReplayBuffer, state: dict) -> None:
