@@ -72,6 +72,11 @@ def write_file(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def write_text(path: Path, text: str) -> None:
+    """Writes `text` to `path` atomically (a reader sees the old file or the new one, never half)."""
+    write_file(path, lambda tmp: tmp.write_text(text))
+
+
 def write_json(path: Path, data: Any) -> None:
     """Writes `data` as the project's JSON files are written (indent 1, a final newline), atomically."""
-    write_file(path, lambda tmp: tmp.write_text(json.dumps(data, indent=1) + "\n"))
+    write_text(path, json.dumps(data, indent=1) + "\n")

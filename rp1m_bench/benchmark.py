@@ -22,7 +22,7 @@ import numpy as np
 from policies import REGISTRY, make_config
 from policies.checkpoint import checkpoint_folder
 from rp1m_bench.actors import FLOORS
-from rp1m_bench.atomic import write_json
+from rp1m_bench.atomic import write_json, write_text
 from rp1m_bench.config import locked, read_yaml
 from rp1m_bench.dataset import (
     DatasetMissing,
@@ -412,7 +412,7 @@ def run_grid(settings: GridSettings) -> dict:
     rows = table_rows(cells, floors)
     settings.results.mkdir(parents=True, exist_ok=True)
     write_leaderboard_entries(settings.results, cells, floors)
-    (settings.results / "table.md").write_text(markdown(rows, settings, dataset, cells + floors))
+    write_text(settings.results / "table.md", markdown(rows, settings, dataset, cells + floors))
     # each row carries its own budget (steps, batch size, seeds, inference, overrides)
     write_json(settings.results / "table.json", {"dataset": dataset, "rows": rows})
     plot(rows, settings.results / "f1_vs_songs.png")

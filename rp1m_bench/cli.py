@@ -17,32 +17,10 @@ from rp1m_bench.progress import report_errors as _report_errors
 # -- songs ------------------------------------------------------------------------------------
 
 
-def list_songs(
-    split: str | None = None,
-    subset: int | None = None,
-    song_ids: list[str] | None = None,
-    midi_dir: Path | None = None,
-) -> tuple[list[dict], dict[str, str]]:
-    """Returns (summaries of the songs asked for, errors by input) for a split, ids or a folder."""
-    from rp1m_bench.music import load_piece, load_songs
-    from rp1m_bench.music.sources import folder_pieces
-    from rp1m_bench.music.splits import split_songs
-
-    if midi_dir is not None and not song_ids:
-        rows, errors = [], {}
-        for piece in folder_pieces(midi_dir):
-            try:
-                rows += [s.summary() for s in load_piece(piece, midi_dir=midi_dir) if s.notes.any()]
-            except Rp1mError as exc:
-                errors[piece] = str(exc)
-        return rows, errors
-    ids = song_ids or split_songs(split or "train", subset)
-    songs, errors = load_songs(ids, midi_dir=midi_dir)
-    return [s.summary() for s in songs], errors
-
-
 def _cmd_songs(args) -> int:
-    rows, errors = list_songs(args.split, args.subset, args.songs, args.midi_dir)
+    from rp1m_bench.music import song_summaries
+
+    rows, errors = song_summaries(args.split, args.subset, args.songs, args.midi_dir)
     if args.json:
         print(json.dumps({"songs": rows, "errors": errors}, indent=2))
     else:
@@ -65,47 +43,12 @@ def _cmd_songs(args) -> int:
 # -- eval -------------------------------------------------------------------------------------
 
 
-def run_eval(
-    actor: str,
-    split: str = "id",
-    subset: int | None = None,
-    song_ids: list[str] | None = None,
-    seed: int = 0,
-    workers: int | None = None,
-    floors: bool = True,
-    midi_dir: Path | None = None,
-    config=None,
-    progress: bool = True,
-    ray_address: str | None = None,
-) -> dict:
-    """Returns the JSON-ready report of `actor` (and the none/random floors) on the songs."""
-    from rp1m_bench.actors import FLOORS, make_actor
-    from rp1m_bench.evaluation import evaluate, mean_metrics
-    from rp1m_bench.music.splits import split_songs
-
-    make_actor(actor)  # an unknown actor fails here, before any worker starts
-    ids = song_ids or split_songs(split, subset)
-
-    def one(spec: str) -> dict:
-        results = evaluate(spec, ids, seed, config, workers, midi_dir, progress, ray_address)
-        return {
-            "mean": mean_metrics(results),
-            "songs": [r.to_json() for r in results],
-            "errors": {r.song: r.error for r in results if r.error},
-        }
-
-    report = {"actor": actor, "split": None if song_ids else split, "subset": subset, "seed": seed}
-    report.update(one(actor))
-    if floors:
-        report["floors"] = {f: one(f) for f in FLOORS if f != actor}
-    return report
-
-
 def _cmd_eval(args) -> int:
     from rp1m_bench.env import EnvConfig, parse_fingers
+    from rp1m_bench.evaluation import evaluation_report
 
     config = EnvConfig(disabled_fingers=parse_fingers(args.disable_fingers or ""))
-    report = run_eval(
+    report = evaluation_report(
         args.actor, args.split, args.subset, args.songs, args.seed, args.workers,
         not args.no_floors, args.midi_dir, config, progress=not args.json, ray_address=args.ray_address,
     )
@@ -200,16 +143,10 @@ def _cmd_collect(args) -> int:
 
 
 def _cmd_dataset(args) -> int:
-    from rp1m_bench.dataset import collection_info, episodes_table, open_dataset
+    from rp1m_bench.dataset import dataset_info
 
     if args.dataset_command == "info":
-        ds = open_dataset(args.root, args.repo_id)
-        table = episodes_table(args.root, args.repo_id)
-        print(json.dumps({
-            "root": str(ds.root), "episodes": ds.num_episodes, "frames": ds.num_frames,
-            "songs": int(table["song_id"].nunique()), "f1_mean": float(table["f1"].mean()),
-            "collection": collection_info(args.root, args.repo_id),
-        }, indent=2))
+        print(json.dumps(dataset_info(args.root, args.repo_id), indent=2))
     elif args.dataset_command == "card":
         from rp1m_bench.dataset.card import write_card
 
@@ -221,16 +158,9 @@ def _cmd_dataset(args) -> int:
         for path in plot_statistics(dataset_statistics(args.root, args.repo_id), args.out):
             print(path)
     elif args.dataset_command == "push":
-        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+        from rp1m_bench.dataset.card import push_dataset
 
-        from rp1m_bench.dataset import dataset_root
-        from rp1m_bench.dataset.card import CITATION, card_text, write_card
-
-        root = dataset_root(args.root, args.repo_id)
-        write_card(root, args.repo_id)
-        ds = LeRobotDataset(args.hub_id, root=root)
-        ds.push_to_hub(tags=["rp1m", "piano"], license="other", private=args.private,
-                       dataset_description=card_text(root, args.repo_id), citation_bibtex=CITATION)
+        root = push_dataset(args.root, args.repo_id, args.hub_id, args.private)
         print(f"pushed {root} to https://huggingface.co/datasets/{args.hub_id}")
     return 0
 

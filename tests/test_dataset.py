@@ -252,6 +252,11 @@ def test_hub_leftover_then_collect_then_load_by_name(tmp_path, songs_dir):
     assert loaded.returncode == 0, loaded.stderr
     episodes, frames = map(int, loaded.stdout.split())
     assert episodes == 2 and frames == json.loads(out.stdout)["frames"]
+    info = subprocess.run(CLI + ["dataset", "info"], env=_env(tmp_path), capture_output=True, text=True)
+    assert info.returncode == 0, info.stderr
+    info = json.loads(info.stdout)
+    assert (info["episodes"], info["frames"], info["songs"]) == (2, frames, 1)
+    assert info["collection"]["request"]["rollouts"] == 2
 
 
 def test_killed_collection_resumes_complete(tmp_path, songs_dir):

@@ -487,3 +487,19 @@ def test_import_copies_a_grids_cells_with_their_records_or_refuses(world, tmp_pa
     for bad in ("K 8", "dart-", "-k8", "a..b"):
         with pytest.raises(VerificationError, match=f"tag '{re.escape(bad)}'"):
             import_grid(grid, board, bad)
+
+
+@pytest.mark.parametrize("mode", ["ddpm", "ddim-10", "ddim-1", "ddim-0", "ddim-01", "ddim", "DDPM", "ddim-10x",
+                                  "ddpm\n"])
+def test_the_schema_admits_the_inference_modes_the_evaluator_does(mode):
+    from rp1m_bench.errors import Rp1mError
+    from rp1m_bench.evaluation import check_inference
+    from rp1m_bench.evaluation.submission import schema_path
+
+    pattern = json.loads(schema_path().read_text())["properties"]["inference"]["pattern"]
+    try:
+        check_inference(mode)
+        evaluator_admits = True
+    except Rp1mError:
+        evaluator_admits = False
+    assert bool(re.search(pattern, mode)) == evaluator_admits

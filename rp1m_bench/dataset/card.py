@@ -1,4 +1,5 @@
-"""The dataset card (the Hub README), generated from the data with lerobot's card template."""
+"""The dataset card (the Hub README), generated from the data with lerobot's card template, and
+publishing a collection with it on the Hub."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rp1m_bench.atomic import write_text
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.load import collection_info, dataset_root, episodes_table
 from rp1m_bench.music.splits import split_songs, subsets
@@ -155,6 +157,18 @@ def write_card(root: Path | None = None, repo_id: str = F.REPO_ID, out: Path | N
     text = str(make_card(root, repo_id))
     paths = [root / "README.md"] + ([Path(out)] if out else [])
     for path in paths:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+        write_text(path, text)
     return paths
+
+
+def push_dataset(root: Path | None, repo_id: str, hub_id: str, private: bool = False) -> Path:
+    """Writes the card and pushes the collection at `root` to the Hub as `hub_id` (lerobot's
+    `push_to_hub`); returns the dataset's folder."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = dataset_root(root, repo_id)
+    write_card(root, repo_id)
+    LeRobotDataset(hub_id, root=root).push_to_hub(
+        tags=["rp1m", "piano"], license="other", private=private,
+        dataset_description=card_text(root, repo_id), citation_bibtex=CITATION)
+    return root

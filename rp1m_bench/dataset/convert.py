@@ -24,8 +24,7 @@ from rp1m_bench.atomic import swap_in
 from rp1m_bench.dataset import features as F
 from rp1m_bench.dataset.collect import default_root
 from rp1m_bench.dataset.writer import create_writer
-from rp1m_bench.env import build_scene
-from rp1m_bench.env.scene import KEY_ACTIVATION_THRESHOLD
+from rp1m_bench.env.scene import key_down_fraction
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation.metrics import episode_metrics
 from rp1m_bench.progress import progress_bar
@@ -34,12 +33,6 @@ ARRAYS = ("actions", "goals", "hand_fingertips", "hand_joints", "piano_states")
 _GROUP = re.compile(r"^(?P<env>.+)_(?P<idx>\d+)$")
 STEP = F.LOOKAHEAD + 1
 GOAL = 89
-
-
-def _key_down_fraction() -> np.ndarray:
-    """Returns, per key, the normalized position above which RoboPianist counts the key as pressed."""
-    top = build_scene().key_range[:, 1]
-    return 1.0 - KEY_ACTIVATION_THRESHOLD / top
 
 
 def _goals(goals: np.ndarray, group: str) -> np.ndarray:
@@ -129,7 +122,7 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
         root.rmdir()
     tmp = root.with_name(f".{root.name}.converting-{uuid.uuid4().hex[:8]}")
     writer = create_writer(tmp, repo_id)
-    down = _key_down_fraction()
+    down = key_down_fraction()
     errors, episodes, frames = {}, 0, 0
     try:
         with progress_bar(progress, f"convert {len(names)} groups", len(names)) as advance:

@@ -74,6 +74,17 @@ def collection_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     return json.loads(path.read_text()) if path.exists() else {}
 
 
+def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
+    """Returns a collection's size, songs, mean episode F1 and collection record (`dataset info`)."""
+    ds = open_dataset(root, repo_id)
+    table = episodes_table(root, repo_id)
+    return {
+        "root": str(ds.root), "episodes": ds.num_episodes, "frames": ds.num_frames,
+        "songs": int(table["song_id"].nunique()), "f1_mean": float(table["f1"].mean()),
+        "collection": collection_info(root, repo_id),
+    }
+
+
 def content_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | None:
     """Returns the sha256 of a dataset's info and data files, or None when it is not on this machine."""
     root = dataset_root(root, repo_id)

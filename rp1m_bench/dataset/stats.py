@@ -8,9 +8,9 @@ import numpy as np
 
 from rp1m_bench.atomic import write_json
 from rp1m_bench.dataset import features as F
-from rp1m_bench.dataset.convert import _key_down_fraction
 from rp1m_bench.dataset.frames import read_columns
 from rp1m_bench.dataset.load import dataset_root, episodes_table, open_dataset
+from rp1m_bench.env.scene import key_down_fraction
 from rp1m_bench.music.goals import BLACK_KEYS
 
 
@@ -23,7 +23,7 @@ def dataset_statistics(root: Path | None = None, repo_id: str = F.REPO_ID) -> di
     root = dataset_root(root, repo_id)
     dataset = open_dataset(root, repo_id)
     cols = read_columns(dataset, ["observation.environment_state", "episode_index"])
-    keys = cols["observation.environment_state"][:, :88] >= _key_down_fraction()
+    keys = cols["observation.environment_state"][:, :88] >= key_down_fraction()
     episode = np.asarray(cols["episode_index"])
     same = np.r_[False, episode[1:] == episode[:-1]]
     onsets = keys & ~np.r_[np.zeros((1, 88), bool), keys[:-1]] & same[:, None]

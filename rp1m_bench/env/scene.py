@@ -181,6 +181,15 @@ def key_press_points() -> np.ndarray:
     return points
 
 
+@functools.lru_cache(maxsize=1)
+def key_down_fraction() -> np.ndarray:
+    """Returns, per key, the normalized position (0 up, 1 at its stop) above which RoboPianist
+    counts the key as pressed: within KEY_ACTIVATION_THRESHOLD of its maximum angle."""
+    fraction = 1.0 - KEY_ACTIVATION_THRESHOLD / build_scene().key_range[:, 1]
+    fraction.flags.writeable = False
+    return fraction
+
+
 def build_scene() -> Scene:
     """Returns a freshly compiled scene (each environment owns its model)."""
     task = _build_mjcf()

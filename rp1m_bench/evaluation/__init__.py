@@ -9,6 +9,7 @@ from rp1m_bench.evaluation.evaluator import (
     check_inference,
     evaluate,
     evaluate_song,
+    evaluation_report,
     mean_metrics,
     policy_actor_spec,
     score_actor,
@@ -24,7 +25,7 @@ from rp1m_bench.evaluation.metrics import (
 )
 
 __all__ = [
-    "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "check_inference", "episode_metrics", "evaluate", "evaluate_song",
-    "key_press_f1", "mean_metrics", "onset_f1", "per_step_prf", "policy_actor_spec", "rollout_metrics",
+    "METRIC_KEYS", "SPLITS", "SUBMITTED_METRICS", "SongResult", "check_inference", "episode_metrics", "evaluate",
+    "evaluate_song", "evaluation_report", "key_press_f1", "mean_metrics", "onset_f1", "per_step_prf", "policy_actor_spec", "rollout_metrics",
     "score_actor", "score_splits", "sustain_f1",
 ]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rp1m_bench.actors import make_actor
+from rp1m_bench.actors import FLOORS, make_actor
 from rp1m_bench.env import EnvConfig
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation.metrics import rollout_metrics
@@ -168,3 +168,36 @@ def score_actor(actor: str, seed: int, workers: int | None, progress: bool = Fal
             "songs": [{"song": r.song, **{k: r.metrics[k] for k in SUBMITTED_METRICS}} for r in scored],
         }
     return results
+
+
+def evaluation_report(
+    actor: str,
+    split: str = "id",
+    subset: int | None = None,
+    song_ids: list[str] | None = None,
+    seed: int = 0,
+    workers: int | None = None,
+    floors: bool = True,
+    midi_dir: Path | None = None,
+    config=None,
+    progress: bool = True,
+    ray_address: str | None = None,
+) -> dict:
+    """Returns the JSON-ready report of `actor` (and the none/random floors) on a split or on
+    `song_ids`: per-song results, means and errors (`rp1m-bench eval`)."""
+    make_actor(actor)  # an unknown actor fails here, before any worker starts
+    ids = song_ids or split_songs(split, subset)
+
+    def one(spec: str) -> dict:
+        results = evaluate(spec, ids, seed, config, workers, midi_dir, progress, ray_address)
+        return {
+            "mean": mean_metrics(results),
+            "songs": [r.to_json() for r in results],
+            "errors": {r.song: r.error for r in results if r.error},
+        }
+
+    report = {"actor": actor, "split": None if song_ids else split, "subset": subset, "seed": seed}
+    report.update(one(actor))
+    if floors:
+        report["floors"] = {f: one(f) for f in FLOORS if f != actor}
+    return report

@@ -6,6 +6,7 @@ import html
 import json
 from pathlib import Path
 
+from rp1m_bench.atomic import write_text
 from rp1m_bench.evaluation.paper import PAPER_NAMES, PAPER_SONGS, PAPER_TABLE_2
 from rp1m_bench.evaluation.submission import EVAL_SEED, RECORD_SCHEMA, file_sha256, scored_under
 from rp1m_bench.leaderboard.submission import MEAN_TOLERANCE, SONG_TOLERANCE, read_submission
@@ -212,7 +213,7 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
                   for u in unverified]
         lines.append("")
     lines += _reference_lines(floors) + HOW_TO
-    (folder / "README.md").write_text("\n".join(lines))
+    write_text(folder / "README.md", "\n".join(lines))
     headers = "".join(f'<th data-key="{k}">{html.escape(h)}</th>' for k, h, _ in COLUMNS)
     extra = ""
     if unverified:
@@ -234,5 +235,5 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
                   + "</table>")
     page = _PAGE.format(headers=headers, data=script_json(rows), columns=json.dumps(COLUMNS), seed=EVAL_SEED,
                         extra=extra)
-    (folder / "index.html").write_text(page)
+    write_text(folder / "index.html", page)
     return [folder / "README.md", folder / "index.html", png]

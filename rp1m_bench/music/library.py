@@ -12,10 +12,11 @@ import numpy as np
 from robopianist.music.constants import KEY_NUMBER_TO_NOTE_NAME
 
 from rp1m_bench.atomic import write_file
-from rp1m_bench.errors import SongError
+from rp1m_bench.errors import Rp1mError, SongError
 from rp1m_bench.music import goals as goals_lib
 from rp1m_bench.music import sources
 from rp1m_bench.music.goals import RP1M, GoalSettings, PieceGoals
+from rp1m_bench.music.splits import split_songs
 
 _CACHE_VERSION = "1"
 
@@ -198,3 +199,23 @@ def load_songs(
         except SongError as exc:
             errors[song_id] = str(exc)
     return songs, errors
+
+
+def song_summaries(
+    split: str | None = None,
+    subset: int | None = None,
+    song_ids: list[str] | None = None,
+    midi_dir: Path | None = None,
+) -> tuple[list[dict], dict[str, str]]:
+    """Returns (summaries of the songs asked for, errors by input) for a split, ids or a folder."""
+    if midi_dir is not None and not song_ids:
+        rows, errors = [], {}
+        for piece in sources.folder_pieces(midi_dir):
+            try:
+                rows += [s.summary() for s in load_piece(piece, midi_dir=midi_dir) if s.notes.any()]
+            except Rp1mError as exc:
+                errors[piece] = str(exc)
+        return rows, errors
+    ids = song_ids or split_songs(split or "train", subset)
+    songs, errors = load_songs(ids, midi_dir=midi_dir)
+    return [s.summary() for s in songs], errors
