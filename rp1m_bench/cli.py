@@ -223,11 +223,11 @@ def _cmd_benchmark(args) -> int:
     from rp1m_bench.benchmark import GridSettings, load_budgets, run_grid
 
     settings = GridSettings(
-        policies=args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
+        policies=[] if args.table_only else args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
         runs=args.runs, results=args.results, batch_size=args.batch_size,
         diffusion_inference=args.diffusion_inference,
         workers=args.workers, overrides=parse_overrides(args.set),
-        collect=not args.no_collect, rollouts=args.rollouts,
+        collect=not (args.no_collect or args.table_only), rollouts=args.rollouts,
         budgets=load_budgets(args.budgets) if args.budgets else {},
     )
     out = run_grid(settings)
@@ -462,6 +462,9 @@ def _add_benchmark(sub) -> None:
                         "(configs/grid_cpu.yaml: the committed table's)")
     p.add_argument("--rollouts", type=int, default=2, help="rollouts per song when songs must be collected first")
     p.add_argument("--no-collect", action="store_true", help="fail instead of collecting songs the dataset lacks")
+    p.add_argument("--table-only", action="store_true",
+                   help="rewrite the table, plot and leaderboard entries from the finished cells in --results; "
+                        "trains nothing (a cell scored under another MuJoCo release is scored again)")
     p.set_defaults(func=_cmd_benchmark)
 
 

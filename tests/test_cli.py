@@ -91,6 +91,21 @@ def test_benchmark_acts_with_the_inference_asked_for(capsys, monkeypatch, mode):
     assert code == 2 and seen[0].inference("dp-t") == mode and seen[0].inference("bc-mlp") is None
 
 
+def test_benchmark_table_only_trains_and_collects_nothing(capsys, monkeypatch):
+    from rp1m_bench import benchmark
+    from rp1m_bench.errors import Rp1mError
+
+    seen = []
+
+    def grid(settings):
+        seen.append(settings)
+        raise Rp1mError("stop")
+
+    monkeypatch.setattr(benchmark, "run_grid", grid)
+    code, _, _ = run(capsys, "benchmark", "--policies", "bc-mlp", "--table-only")
+    assert code == 2 and seen[0].policies == [] and not seen[0].collect
+
+
 def test_console_script_is_installed():
     # CI=1: pyfluidsynth prints to stdout on import under CI; --json output must stay parseable.
     script = Path(sys.executable).parent / "rp1m-bench"

@@ -1,6 +1,7 @@
 """Leaderboard: an honest submission verifies; each kind of tampering is rejected; the page renders."""
 
 import copy
+import dataclasses
 import json
 import re
 import shutil
@@ -203,6 +204,9 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     monkeypatch.setattr(benchmark, "train", no_training)  # the name run_cell calls
     again = benchmark.run_grid(settings)
     assert again["rows"] == rows
+    (tmp_path / "results" / "table.md").unlink()  # `benchmark --table-only`: no policy to train, the folder's cells
+    assert benchmark.run_grid(dataclasses.replace(settings, policies=[], collect=False))["rows"] == rows
+    assert (tmp_path / "results" / "table.md").read_text() == table
     # method names say how the data was collected; an older cell without it gets it, scores untouched
     method = cell["submission"]["method"]
     assert method == benchmark.method_name("bc-mlp", 2, 0, out["dataset"]) and "rollout" in method, method
