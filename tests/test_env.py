@@ -39,9 +39,11 @@ def test_rp1m_shapes(env):
 
 
 def test_a_released_key_does_not_sleep_down():
-    """Keys at rest sleep, and a key a finger held still comes back up when the finger leaves: at
-    mujoco's default sleep tolerance (1e-3) it would fall asleep where it was (bwv412's first such key
-    at step 112 of the expert's rollout); at SLEEP_TOLERANCE its spring's first substep wakes it."""
+    """Keys at rest sleep, and a key a finger held still comes back up when the finger leaves: at a
+    looser sleep tolerance it falls asleep where it was; at SLEEP_TOLERANCE its spring's first substep
+    wakes it. At mujoco's default (1e-3) bwv412's first such key came at step 112 of the expert's
+    rollout on AMD family 25 model 17, and none in 550 steps on model 1, where the expert's numerics
+    give another trajectory; at 1e-2 the first came at step 20 on model 1, so the check uses 1e-2."""
     from rp1m_bench.actors.expert import make_expert_actor
     from rp1m_bench.play import rollout
 
@@ -65,7 +67,7 @@ def test_a_released_key_does_not_sleep_down():
 
     stuck, asleep = stuck_and_asleep(SLEEP_TOLERANCE)
     assert stuck == 0 and asleep > 60, (stuck, asleep)  # most keys sleep; none is left down
-    assert stuck_and_asleep(1e-3)[0] > 0  # what the tolerance prevents (the check can fail)
+    assert stuck_and_asleep(1e-2)[0] > 0  # what the tolerance prevents (the check can fail)
 
 
 def test_goal_is_the_next_eleven_steps(env):
