@@ -95,8 +95,15 @@ def main() -> None:
             continue
         theirs = json.loads(other.read_text())
         for mode, ours in record["modes"].items():
-            same = theirs["modes"].get(mode, {}).get("content_sha256") == ours["content_sha256"]
+            mine = theirs["modes"].get(mode, {})
+            same = mine.get("content_sha256") == ours["content_sha256"]
             print(f"{mode}: {'same dataset as' if same else 'differs from'} {other.name}")
+            for a, b in zip(ours["episodes"], mine.get("episodes", [])):
+                pairs = enumerate(zip(a["action_blocks"], b["action_blocks"]))
+                parted = next((i for i, (x, y) in pairs if x != y), None)
+                if parted is not None:
+                    print(f"  episode {a['episode']} ({a['song']}): actions part in steps "
+                          f"{parted * BLOCK}-{(parted + 1) * BLOCK - 1}")
     write_json(path, record)
     print(path, {m: r["content_sha256"][:12] for m, r in record["modes"].items()})
 

@@ -223,8 +223,8 @@ def _cmd_benchmark(args) -> int:
     from rp1m_bench.benchmark import GridSettings, load_budgets, run_grid
 
     settings = GridSettings(
-        policies=[] if args.table_only else args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds, root=args.root,
-        runs=args.runs, results=args.results, batch_size=args.batch_size,
+        policies=[] if args.table_only else args.policies, songs=args.songs, steps=args.steps, seeds=args.seeds,
+        root=args.root, runs=args.runs, results=args.results, batch_size=args.batch_size,
         diffusion_inference=args.diffusion_inference,
         workers=args.workers, overrides=parse_overrides(args.set),
         collect=not (args.no_collect or args.table_only), rollouts=args.rollouts,
