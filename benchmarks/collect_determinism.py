@@ -28,6 +28,10 @@ from record import REPO, provenance  # noqa: E402
 
 NUMPY_AVX512 = "AVX512F AVX512CD AVX512_KNL AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
 MODES = {"native": {}, "avx2": {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": NUMPY_AVX512}}
+# Other numeric paths this machine can take, to measure which ones a collection depends on without a
+# second CPU kind: OpenBLAS's AVX kernels without FMA, and numpy's dispatch without AVX2/FMA3.
+EMULATED = {"blas-sandybridge": {"OPENBLAS_CORETYPE": "Sandybridge"},
+            "numpy-no-avx2": {"NPY_DISABLE_CPU_FEATURES": "AVX2 FMA3 " + NUMPY_AVX512}}
 BLOCK = 50
 
 
@@ -70,11 +74,23 @@ def run_mode(env: dict, songs: list[str], rollouts: int) -> dict:
         return json.loads(out.stdout)
 
 
+def compare(ours: dict, theirs: dict, line: str) -> None:
+    """Prints whether two runs made the same dataset and, where not, the first block each episode parts in."""
+    same = ours["content_sha256"] == theirs["content_sha256"]
+    print(line.format("same dataset as" if same else "differs from"))
+    for a, b in zip(ours["episodes"], theirs["episodes"]):
+        parted = next((i for i, (x, y) in enumerate(zip(a["action_blocks"], b["action_blocks"])) if x != y), None)
+        if parted is not None:
+            print(f"  episode {a['episode']} ({a['song']}): actions part in steps {parted * BLOCK}-{(parted + 1) * BLOCK - 1}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--songs", type=int, default=2)
     parser.add_argument("--rollouts", type=int, default=2)
     parser.add_argument("--json", default=None)
+    parser.add_argument("--modes", nargs="+", default=list(MODES), choices=[*MODES, *EMULATED],
+                        help="numeric paths to collect under (default: native and avx2)")
     parser.add_argument("--measure", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
@@ -85,25 +101,22 @@ def main() -> None:
 
     songs = split_songs("train")[: args.songs]
     record = {"settings": {"songs": songs, "rollouts": args.rollouts, "dart_noise": 0.05, "workers": 1,
-                           "block_steps": BLOCK, "modes": MODES}, **provenance()}
-    record["modes"] = {name: run_mode(env, songs, args.rollouts) for name, env in MODES.items()}
+                           "block_steps": BLOCK, "modes": {m: {**MODES, **EMULATED}[m] for m in args.modes}},
+              **provenance()}
+    record["modes"] = {m: run_mode(env, songs, args.rollouts) for m, env in record["settings"]["modes"].items()}
     machine = record["machine"]
     path = Path(args.json or REPO / "benchmarks" / "results" /
                 f"collect_determinism_{machine.get('cpu_family')}_{machine.get('cpu_model')}.json")
+    first = next(iter(record["modes"]))
+    for mode, ours in list(record["modes"].items())[1:]:
+        compare(ours, record["modes"][first], f"{mode}: {{}} {first} on this machine")
     for other in sorted(path.parent.glob("collect_determinism_*.json")):
         if other.resolve() == path.resolve():
             continue
         theirs = json.loads(other.read_text())
         for mode, ours in record["modes"].items():
-            mine = theirs["modes"].get(mode, {})
-            same = mine.get("content_sha256") == ours["content_sha256"]
-            print(f"{mode}: {'same dataset as' if same else 'differs from'} {other.name}")
-            for a, b in zip(ours["episodes"], mine.get("episodes", [])):
-                pairs = enumerate(zip(a["action_blocks"], b["action_blocks"]))
-                parted = next((i for i, (x, y) in pairs if x != y), None)
-                if parted is not None:
-                    print(f"  episode {a['episode']} ({a['song']}): actions part in steps "
-                          f"{parted * BLOCK}-{(parted + 1) * BLOCK - 1}")
+            if mode in theirs["modes"]:
+                compare(ours, theirs["modes"][mode], f"{mode}: {{}} {other.name}")
     write_json(path, record)
     print(path, {m: r["content_sha256"][:12] for m, r in record["modes"].items()})
 
