@@ -64,7 +64,7 @@ def expert_cpu_seconds(root: Path, songs=None) -> float:
     if request is None:  # no finished collection: every shard there
         marks = [json.loads(p.read_text()) for p in shards.glob("*/rp1m_shard.json")]
     else:
-        named = Request(**request)
+        named = Request.from_json(request)
         paths = [shards / named.shard_name(s) / "rp1m_shard.json" for s in request["songs"]]
         marks = [json.loads(p.read_text()) for p in paths if p.exists()]
     wanted = None if songs is None else set(songs)

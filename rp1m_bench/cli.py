@@ -121,7 +121,7 @@ def _cmd_collect(args) -> int:
     result = collect(
         songs, args.rollouts, args.expert, args.root, args.repo_id, args.seed, args.workers,
         args.ray_address, args.midi_dir, progress=not args.json, dart_noise=args.dart_noise,
-        transpose=args.transpose,
+        transpose=args.transpose, numerics_mode=args.numerics,
     )
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
@@ -369,6 +369,10 @@ def _add_collect(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
     p.add_argument("--midi-dir", type=Path, default=None)
+    p.add_argument("--numerics", choices=["portable", "native"], default="portable",
+                   help="portable (default): the expert computes with OpenBLAS's and numpy's AVX2 paths on any "
+                        "x86-64 CPU with AVX2 and FMA, so CPUs with and without AVX-512 collect the same data; "
+                        "native: the CPU's own (AVX-512 where it has it)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_collect)
 

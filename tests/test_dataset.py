@@ -212,6 +212,38 @@ def test_shards_of_another_mujoco_release_are_not_reused(dataset_root, monkeypat
     assert request.shard_name(SONGS[0]) != here
 
 
+def test_episodes_name_their_numerics_and_a_worker_without_the_pin_refuses(dataset_root, songs_dir, tmp_path,
+                                                                          monkeypatch):
+    """`rp1m/numerics` names the paths the expert computed with; under `--numerics portable` a worker
+    computing with others (made to say so here) fails its song rather than mix two in one dataset."""
+    from rp1m_bench import numerics
+    from rp1m_bench.dataset.collect import collect_song
+
+    assert set(episodes_table(dataset_root)["numerics"]) == {numerics.in_use()}
+    assert collection_info(dataset_root)["request"]["numerics"] == "portable"
+    monkeypatch.setattr(numerics, "pinnable", lambda: True)
+    monkeypatch.setattr(numerics, "in_use", lambda: "openblas:SkylakeX numpy:AVX512")
+    args = (SONGS[0], 1, "none", 0, str(tmp_path / "shard"), str(songs_dir))
+    with pytest.raises(Rp1mError, match="not the AVX2 pin"):
+        collect_song(*args, numerics_mode="portable")
+    assert collect_song(*args, numerics_mode="native")["numerics"] == "openblas:SkylakeX numpy:AVX512"
+
+
+@pytest.mark.skipif(not __import__("rp1m_bench.numerics").numerics.pinnable(), reason="x86-64 with AVX2 and FMA")
+def test_collection_on_an_avx512_process_starts_its_worker_with_the_pin(songs_dir, tmp_path, monkeypatch):
+    """A process computing with AVX-512 paths (made to say so) collects through a worker started with
+    the pin, even with one worker, and its episodes record the worker's pinned paths."""
+    from rp1m_bench import numerics
+
+    here = numerics.in_use()
+    monkeypatch.setattr(numerics, "in_use", lambda: "openblas:SkylakeX openblas:SkylakeX numpy:AVX512")
+    result = collect(SONGS[:1], rollouts=1, expert="none", root=tmp_path / "rp1m", workers=1, midi_dir=songs_dir,
+                     progress=False)
+    assert not result.errors
+    (label,) = set(episodes_table(tmp_path / "rp1m")["numerics"])
+    assert numerics.pinned(label) and (label == here or not numerics.pinned(here))
+
+
 def test_bad_song_fails_alone(tmp_path, songs_dir):
     (songs_dir / "broken.mid").write_bytes(b"MThd not really")
     result = collect([SONGS[3], "midi:broken#0"], rollouts=1, expert="none", root=tmp_path / "rp1m",
@@ -295,7 +327,7 @@ def test_card_and_figures_come_from_the_data(dataset_root, tmp_path):
     table = episodes_table(dataset_root)
     card = write_card(dataset_root, out=tmp_path / "README.md")[-1].read_text()
     assert f"**{len(table)} episodes**" in card and SONGS[0] in card and "license: other" in card
-    assert f"{table['f1'].mean():.3f}" in card
+    assert f"{table['f1'].mean():.3f}" in card and f"computed with `{table['numerics'][0]}`" in card
     stats = dataset_statistics(dataset_root)
     assert stats["episodes"] == len(table) and stats["total_presses"] > 0
     assert stats["white_key_share"] + stats["black_key_share"] == pytest.approx(1.0)

@@ -16,11 +16,11 @@ PACKAGES = ("rp1m_bench", "policies")
 
 # Stage of each module, by its longest listed prefix; a module may import only from its own stage
 # or lower ones. The package itself (version, warning filters) and the shared helpers (errors,
-# config, progress, fan-out, atomic swaps, checkpoints' tensors, precision) sit below everything.
+# config, progress, fan-out, atomic swaps, checkpoints' tensors, precision, numeric paths) sit below everything.
 STAGES = {
     "rp1m_bench": 0,
     "rp1m_bench.errors": 0, "rp1m_bench.config": 0, "rp1m_bench.progress": 0, "rp1m_bench.parallel": 0,
-    "rp1m_bench.atomic": 0, "rp1m_bench.checkpoint": 0, "rp1m_bench.precision": 0,
+    "rp1m_bench.atomic": 0, "rp1m_bench.checkpoint": 0, "rp1m_bench.precision": 0, "rp1m_bench.numerics": 0,
     "rp1m_bench.music": 1,
     "rp1m_bench.env": 2,
     "rp1m_bench.play": 3,

@@ -53,3 +53,14 @@ def test_collect_and_eval_through_ray_match_worker_processes(songs_dir, tmp_path
     fa, fb = _frames(a.root), _frames(b.root)
     for key in fa:
         np.testing.assert_array_equal(fa[key], fb[key], err_msg=key)
+
+
+
+def test_ray_tasks_start_with_the_environment_asked_for(local_ray):
+    """`fan_out(env=...)` (the AVX2 pin, `numerics.worker_env`) reaches Ray tasks through their runtime env."""
+    import os
+
+    from rp1m_bench.parallel import fan_out
+
+    tasks = {"a": ("OPENBLAS_CORETYPE",)}
+    assert dict(fan_out(os.getenv, tasks, env={"OPENBLAS_CORETYPE": "Haswell"}, ray_address=local_ray)) == {"a": "Haswell"}

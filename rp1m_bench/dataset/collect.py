@@ -24,6 +24,7 @@ import numpy as np
 from lerobot.datasets.aggregate import aggregate_datasets
 from lerobot.utils.constants import HF_LEROBOT_HOME
 
+from rp1m_bench import numerics
 from rp1m_bench.actors import DartActor, MixtureActor, make_actor
 from rp1m_bench.atomic import recover, staging, swap_in
 from rp1m_bench.dataset import features as F
@@ -80,12 +81,20 @@ class Request:
     learner: str | None = None  # DAgger: this actor executes on a share 1 - beta of the steps
     beta: float = 1.0
     dagger_round: int = -1  # -1: not a DAgger round
+    numerics: str = "portable"  # `numerics.MODES`: the expert's arithmetic pinned to AVX2 paths, or the CPU's
+    # own ("native": what a request recorded before the pin existed means)
+
+    @classmethod
+    def from_json(cls, request: dict) -> Request:
+        """The request a collection recorded (one recorded before `numerics` existed was native)."""
+        return cls(**{"numerics": "native", **request})
 
     def shard_name(self, song_id: str) -> str:
         perturbed = [self.dart_noise, self.transpose] if self.dart_noise or self.transpose else []
         if self.learner:
             perturbed += [self.learner, self.beta, self.dagger_round]
-        key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed, mujoco.__version__])
+        pinned = [self.numerics] if self.numerics != "native" else []  # native: the names before the pin existed
+        key = json.dumps([song_id, self.rollouts, self.expert, self.seed, *perturbed, mujoco.__version__, *pinned])
         safe = "".join(c if c.isalnum() else "_" for c in song_id)[:80]
         return f"{safe}-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
 
@@ -119,18 +128,23 @@ def transposition(song: Song, rollout_index: int, limit: int, seed: int) -> int:
 def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str,
                  midi_dir: str | None = None, dart_noise: float = 0.0, transpose: int = 0,
                  learner: str | None = None, beta: float = 1.0, dagger_round: int = -1,
-                 learner_sha256: str = "") -> dict:
+                 learner_sha256: str = "", numerics_mode: str = "native") -> dict:
     """Rolls the expert out `rollouts` times on one song into the shard dataset `shard`.
 
     With `dart_noise` the expert's action plus that noise is executed and the clean action is the
     label (`DartActor`); with `transpose` later rollouts play the song shifted (`transposition`);
     with a `learner`, the learner executes on a share 1 - beta of the steps and the expert labels
     every state (`MixtureActor`, a DAgger round).
-    Runs in a worker. The shard appears only when complete (written under a temporary name).
+    Runs in a worker, which under `numerics_mode` "portable" must compute with the AVX2 pin
+    (`numerics`; it refuses otherwise). The shard appears only when complete (under a temporary name).
     """
     final = Path(shard)
     if (final / _SHARD_MARK).exists():
         return json.loads((final / _SHARD_MARK).read_text())
+    label = numerics.in_use()
+    if numerics_mode == "portable" and numerics.pinnable() and not numerics.pinned(label):
+        raise Rp1mError(f"{song_id}: the worker computes with {label}, not the AVX2 pin --numerics portable asks "
+                        f"for (start it with {numerics.PORTABLE_ENV})")
     song = load_song(song_id, midi_dir=Path(midi_dir) if midi_dir else None)
     env = worker_env()
     actor = make_actor(expert)
@@ -155,7 +169,7 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
             "rp1m/sustain_f1": m["sustain_f1"], "rp1m/onset_f1": m["onset_f1"],
             "rp1m/dart_noise": float(dart_noise), "rp1m/transpose": shift,
             "rp1m/dagger_round": int(dagger_round), "rp1m/beta": float(beta) if learner else 1.0,
-            "rp1m/learner": learner_sha256 if learner else "",
+            "rp1m/learner": learner_sha256 if learner else "", "rp1m/numerics": label,
         }
         labels = episode.actions if episode.labels is None else episode.labels
         arrays = F.episode_arrays(episode.observations, labels, episode.fingering, episode.rewards,
@@ -164,7 +178,7 @@ def collect_song(song_id: str, rollouts: int, expert: str, seed: int, shard: str
         episodes.append({k.removeprefix("rp1m/"): v for k, v in meta.items()})
     writer.finalize()
     mark = {"song": song_id, "frames": song.n_steps * rollouts, "episodes": episodes, "mujoco": mujoco.__version__,
-            "cpu_seconds": round(time.process_time() - start, 2)}
+            "numerics": label, "cpu_seconds": round(time.process_time() - start, 2)}
     (tmp / _SHARD_MARK).write_text(json.dumps(mark, indent=1))
     swap_in(tmp, final)  # no shard is there (a finished one returned above): one rename
     return mark
@@ -204,7 +218,11 @@ def _is_complete(root: Path, request: Request) -> bool:
         info = json.loads((root / COLLECTION_FILE).read_text())
     except (OSError, ValueError):
         return False
-    return info.get("request") == asdict(request) and not info.get("errors")
+    try:
+        recorded = Request.from_json(info["request"])
+    except (KeyError, TypeError):  # no request, or one with fields this code does not know
+        return False
+    return recorded == request and not info.get("errors")
 
 
 def merge_datasets(sources: list[Path], root: Path, repo_id: str = F.REPO_ID,
@@ -252,14 +270,16 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
             workers: int | None = None, ray_address: str | None = None,
             midi_dir: Path | None = None, progress: bool = True, dart_noise: float = 0.0,
             transpose: int = 0, learner: str | None = None, beta: float = 1.0, dagger_round: int = -1,
-            learner_sha256: str = "") -> CollectResult:
+            learner_sha256: str = "", numerics_mode: str = "portable") -> CollectResult:
     """Collects `rollouts` expert episodes per song into the LeRobotDataset at `root`, resumably.
 
     `dart_noise` > 0: DART (the clean expert action is recorded as `action`, the executed noisy one
     as `executed_action`); with no `expert` named, `default_expert(dart_noise)`; `transpose` > 0:
     later rollouts shifted by up to ± that many semitones;
     `learner` (an actor spec): a DAgger round, the learner executing on a share 1 - `beta` of the steps
-    (`learner_sha256` and `dagger_round` go into each episode's metadata).
+    (`learner_sha256` and `dagger_round` go into each episode's metadata);
+    `numerics_mode` "portable" (the default) computes with the AVX2 pin where it applies, so that
+    x86-64 CPUs with and without AVX-512 collect the same bytes (`numerics`), "native" with the CPU's own paths.
     """
     if rollouts < 1:
         raise Rp1mError(f"--rollouts must be at least 1, got {rollouts}")
@@ -269,6 +289,8 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
         raise Rp1mError(f"--transpose is at most 12 semitones (one octave), got {transpose}")
     if not songs:
         raise Rp1mError("no songs to collect")
+    if numerics_mode not in numerics.MODES:
+        raise Rp1mError(f"--numerics must be one of {', '.join(numerics.MODES)}, got {numerics_mode!r}")
     expert = expert or default_expert(dart_noise)
     make_actor(expert)  # a bad expert spec fails here, once, not in every worker
     if learner:
@@ -278,7 +300,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
     started = time.perf_counter()
     root = Path(root) if root else default_root(repo_id)
     request = Request(list(songs), rollouts, expert, seed, float(dart_noise), int(transpose), learner,
-                      float(beta), int(dagger_round))
+                      float(beta), int(dagger_round), numerics_mode)
     result = CollectResult(root)
     _prepare_root(root)
     if _is_complete(root, request):
@@ -297,10 +319,11 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
             marks[s] = json.loads((shard[s] / _SHARD_MARK).read_text())
             result.reused.append(s)
     tasks = {s: (s, rollouts, expert, seed, str(shard[s]), str(midi_dir) if midi_dir else None, dart_noise,
-                 transpose, learner, beta, dagger_round, learner_sha256)
+                 transpose, learner, beta, dagger_round, learner_sha256, numerics_mode)
              for s in songs if s not in marks}
     with progress_bar(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
-        for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address):
+        for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address,
+                                 env=numerics.worker_env(numerics_mode) if tasks else None):
             if isinstance(out, Exception):
                 out = {"error": f"{song}: {out}"}
             if "error" in out:

@@ -138,6 +138,7 @@ def convert_zarr(path: Path, root: Path | None = None, repo_id: str = F.REPO_ID,
                             "rp1m/f1": scores["f1"], "rp1m/sustain_f1": scores["sustain_f1"],
                             "rp1m/onset_f1": scores["onset_f1"], "rp1m/dart_noise": 0.0, "rp1m/transpose": 0,
                             "rp1m/dagger_round": -1, "rp1m/beta": 1.0, "rp1m/learner": "",
+                            "rp1m/numerics": "",
                         }
                         writer.write_episode(arrays_i, task=name, metadata=meta)
                         episodes += 1

@@ -30,6 +30,7 @@ EPISODE_COLUMNS = (
     "rp1m/song_id", "rp1m/piece", "rp1m/chunk", "rp1m/expert", "rp1m/seed",
     "rp1m/precision", "rp1m/recall", "rp1m/f1", "rp1m/sustain_f1", "rp1m/onset_f1",
     "rp1m/dart_noise", "rp1m/transpose", "rp1m/dagger_round", "rp1m/beta", "rp1m/learner",
+    "rp1m/numerics",  # the numeric paths the expert computed with (`numerics.in_use`)
 )
 
 

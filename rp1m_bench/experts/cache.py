@@ -1,7 +1,7 @@
 """The part of the planned expert that does not depend on the state: cached per song.
 
 A song's fingering plan and its whole-song IK targets depend only on the notes, the hands'
-starting pose, the disabled fingers, the IK settings, the expert's code and the MuJoCo release, not on the episode's
+starting pose, the disabled fingers, the IK settings, the expert's code, the MuJoCo release and the numeric paths, not on the episode's
 seed or on where a policy left the hands. They are kept in memory within a process (the last
 few songs) and on disk under `$RP1M_EXPERT_CACHE` (default `$RP1M_CACHE/expert/`), keyed by a hash of all of those, so K
 rollouts of a song cost one precompute and K tracking passes, in this run and the next.
@@ -20,6 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from rp1m_bench import numerics
 from rp1m_bench.atomic import write_file
 from rp1m_bench.experts import plan
 from rp1m_bench.music.library import cache_dir
@@ -71,8 +72,9 @@ def constants(*modules) -> dict[str, str]:
 def key(notes: np.ndarray, qpos: np.ndarray, points: np.ndarray, disabled: tuple[int, ...],
         settings: dict) -> str:
     """Returns the cache key of a precompute: the notes, the starting pose and key positions,
-    the disabled fingers, the expert's IK settings and the code's version."""
-    h = hashlib.sha1(_CODE.encode())
+    the disabled fingers, the expert's IK settings, the code's version and the numeric paths
+    this process computes with (`numerics.in_use`: another CPU kind may differ in the last bits)."""
+    h = hashlib.sha1((_CODE + numerics.in_use()).encode())
     for array in (np.ascontiguousarray(notes, dtype=bool), qpos, points):
         h.update(repr(array.shape).encode())
         h.update(np.ascontiguousarray(array).tobytes())
