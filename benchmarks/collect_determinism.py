@@ -5,7 +5,7 @@ Usage: .venv/bin/python benchmarks/collect_determinism.py [--songs 2] [--rollout
 Collects the first `--songs` songs of the training pool with `--rollouts` DART rollouts each (5%
 executed noise, collect's default expert, one worker, an empty expert cache), once with this
 machine's own numeric paths and once pinned to AVX2 (`OPENBLAS_CORETYPE=Haswell`, numpy's AVX-512
-dispatch off), and records the dataset's content_sha256, each episode's F1 and a hash of each
+dispatch off), and records the dataset's data_sha256 and content_sha256, each episode's F1 and a hash of each
 50-step block of its recorded actions, with the machine. Run on two CPU kinds, the files say
 whether their collections agree and, where they do not, the first block where an episode's
 actions part. The none/random floors (physics alone) reproduced to every digit across AMD
@@ -45,7 +45,7 @@ def measure(root: str) -> dict:
     import threadpoolctl
     from numpy._core._multiarray_umath import __cpu_features__
 
-    from rp1m_bench.dataset import content_sha256, episodes_table, open_dataset
+    from rp1m_bench.dataset import content_sha256, data_sha256, episodes_table, open_dataset
     from rp1m_bench.dataset.frames import read_columns
 
     ds = open_dataset(Path(root))
@@ -56,7 +56,7 @@ def measure(root: str) -> dict:
         actions = np.ascontiguousarray(cols["action"][cols["episode_index"] == row.episode_index])
         episodes.append({"song": row.song_id, "episode": int(row.episode_index), "f1": float(row.f1),
                          "action_blocks": [_hash(actions[i:i + BLOCK]) for i in range(0, len(actions), BLOCK)]})
-    return {"content_sha256": content_sha256(Path(root)), "episodes": episodes,
+    return {"content_sha256": content_sha256(Path(root)), "data_sha256": data_sha256(Path(root)), "episodes": episodes,
             "blas": [{k: i.get(k) for k in ("internal_api", "version", "architecture")}
                      for i in threadpoolctl.threadpool_info()],
             "numpy_avx512": sorted(k for k, v in __cpu_features__.items() if v and k.startswith("AVX512"))}
@@ -75,9 +75,11 @@ def run_mode(env: dict, songs: list[str], rollouts: int) -> dict:
 
 
 def compare(ours: dict, theirs: dict, line: str) -> None:
-    """Prints whether two runs made the same dataset and, where not, the first block each episode parts in."""
-    same = ours["content_sha256"] == theirs["content_sha256"]
-    print(line.format("same dataset as" if same else "differs from"))
+    """Prints whether two runs made the same dataset (by `data_sha256` where both have it: the files' hash
+    also covers the parquet writer's version) and, where not, the first block each episode parts in."""
+    kind = "data_sha256" if ours.get("data_sha256") and theirs.get("data_sha256") else "content_sha256"
+    same = ours[kind] == theirs[kind]
+    print(line.format(f"same {kind} as" if same else f"{kind} differs from"))
     for a, b in zip(ours["episodes"], theirs["episodes"]):
         parted = next((i for i, (x, y) in enumerate(zip(a["action_blocks"], b["action_blocks"])) if x != y), None)
         if parted is not None:
@@ -118,7 +120,7 @@ def main() -> None:
             if mode in theirs["modes"]:
                 compare(ours, theirs["modes"][mode], f"{mode}: {{}} {other.name}")
     write_json(path, record)
-    print(path, {m: r["content_sha256"][:12] for m, r in record["modes"].items()})
+    print(path, {m: (r["data_sha256"] or "")[:12] for m, r in record["modes"].items()})
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ def main() -> None:
     if args.partial:
         report_partial(args)
         return
+    from rp1m_bench.dataset import dataset_info
     from rp1m_bench.dataset.collect import collect, default_expert, resolve_songs
 
     expert = args.expert or default_expert(args.dart_noise)
@@ -69,6 +70,7 @@ def main() -> None:
         "episode_f1_mean": float(f1.mean()), "episode_f1_median": float(np.median(f1)),
         "shard_cpu_seconds_median": float(np.median(list(cpu.values()))) if cpu else None,
         "shard_cpu_seconds": cpu,
+        **{k: v for k, v in dataset_info(root).items() if k in ("data_sha256", "content_sha256", "numerics")},
     }
     print(f"collect {len(songs)} songs x {args.rollouts} ({expert}, {args.workers} workers): "
           f"{wall / 60:.1f} min (merge {result.merge_seconds / 60:.1f} min), {result.episodes} episodes, {result.frames} frames, "

@@ -29,6 +29,7 @@ from rp1m_bench.dataset import (
     collect,
     collection_info,
     content_sha256,
+    data_sha256,
     dataset_root,
     episodes_table,
 )
@@ -342,16 +343,19 @@ def write_leaderboard_entries(results: Path, cells: list[dict], floors: list[dic
                                          "mujoco": sorted({str(_release(f)) for f in at_seed})})
 
 
-def _check_one_dataset(results: Path, sha256: str | None, root: Path | None) -> None:
+def _check_one_dataset(results: Path, dataset: dict, root: Path | None) -> None:
     """Raises when a finished cell in the results folder was trained on another dataset than the
-    one at `root` (its submission's dataset hash differs): the table describes one dataset, and
-    a finished cell is reused, not retrained. Cells without a recorded hash are not checked."""
+    one at `root`: the table describes one dataset, and a finished cell is reused, not retrained.
+    A cell is compared by its data's hash (`data_sha256`: the values) where it recorded one, else by
+    its files' (`content_sha256`, which another pyarrow changes); one with neither is not checked."""
     for path in sorted((results / "cells").glob("*.json")):
         cell = json.loads(path.read_text())
-        theirs = cell.get("submission", {}).get("dataset", {}).get("content_sha256")
-        if theirs and sha256 and theirs != sha256:
-            raise Rp1mError(f"{path} was trained on dataset {theirs[:12]}, but {dataset_root(root)} holds "
-                            f"{sha256[:12]}: a table describes one dataset; use another --results folder")
+        recorded = cell.get("submission", {}).get("dataset", {})
+        kind = "data_sha256" if recorded.get("data_sha256") else "content_sha256"
+        theirs, ours = recorded.get(kind), dataset.get(kind)
+        if theirs and ours and theirs != ours:
+            raise Rp1mError(f"{path} was trained on dataset {kind} {theirs[:12]}, but {dataset_root(root)} holds "
+                            f"{ours[:12]}: a table describes one dataset; use another --results folder")
 
 
 def run_grid(settings: GridSettings) -> dict:
@@ -377,7 +381,8 @@ def run_grid(settings: GridSettings) -> dict:
                **{k: request[k] for k in ("rollouts", "dart_noise", "transpose") if k in request}}
     dataset["mujoco"] = collection_info(settings.root).get("settings", {}).get("mujoco")
     dataset["content_sha256"] = content_sha256(settings.root)
-    _check_one_dataset(settings.results, dataset["content_sha256"], settings.root)
+    dataset["data_sha256"] = data_sha256(settings.root)
+    _check_one_dataset(settings.results, dataset, settings.root)
     seeds = sorted({s for p in settings.policies for s in settings.budget(p).seeds})
     for actor in FLOORS:
         for seed in seeds:

@@ -17,6 +17,7 @@ from rp1m_bench.dataset import (
     DatasetMissing,
     collect,
     collection_info,
+    data_sha256,
     episodes_above,
     episodes_table,
     open_dataset,
@@ -244,6 +245,32 @@ def test_collection_on_an_avx512_process_starts_its_worker_with_the_pin(songs_di
     assert numerics.pinned(label) and (label == here or not numerics.pinned(here))
 
 
+def test_the_data_hash_is_of_the_values_not_the_files(dataset_root, tmp_path):
+    """The same frames written again (another compression and row groups, as another pyarrow or merge
+    would) keep `data_sha256` and change `content_sha256`; one changed value changes both."""
+    import shutil
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from rp1m_bench.dataset import content_sha256
+
+    copy = tmp_path / "copy" / "rp1m"
+    shutil.copytree(dataset_root, copy)
+    files = sorted((copy / "data").rglob("*.parquet"))
+    for path in files:
+        pq.write_table(pq.read_table(path), path, compression="zstd", row_group_size=7)
+    assert data_sha256(copy) == data_sha256(dataset_root) is not None
+    assert content_sha256(copy) != content_sha256(dataset_root)
+    table = pq.read_table(files[0])
+    reward = table.column("next.reward").to_numpy().copy()
+    reward[3] += 1.0
+    pq.write_table(table.set_column(table.schema.get_field_index("next.reward"), "next.reward",
+                                    pa.array(reward, type=pa.float32())), files[0])
+    assert data_sha256(copy) != data_sha256(dataset_root)
+    assert data_sha256(tmp_path / "missing") is None
+
+
 def test_bad_song_fails_alone(tmp_path, songs_dir):
     (songs_dir / "broken.mid").write_bytes(b"MThd not really")
     result = collect([SONGS[3], "midi:broken#0"], rollouts=1, expert="none", root=tmp_path / "rp1m",
@@ -289,6 +316,7 @@ def test_hub_leftover_then_collect_then_load_by_name(tmp_path, songs_dir):
     info = json.loads(info.stdout)
     assert (info["episodes"], info["frames"], info["songs"]) == (2, frames, 1)
     assert info["collection"]["request"]["rollouts"] == 2
+    assert info["numerics"] and info["data_sha256"] == data_sha256(tmp_path / "rp1m") is not None
 
 
 def test_killed_collection_resumes_complete(tmp_path, songs_dir):

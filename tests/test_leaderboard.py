@@ -241,10 +241,21 @@ def test_grid_writes_the_table_and_does_not_redo_finished_cells(world, tmp_path,
     assert benchmark.run_grid(settings)["rows"] == rows
     assert "Left out: bc-mlp-3-s7.json (scored under another MuJoCo release" in (tmp_path / "results" / "table.md").read_text()
     other_budget.unlink()
-    # a finished cell of another dataset is neither reused nor mixed into this dataset's table
-    other = {**cell["submission"], "dataset": {**cell["submission"]["dataset"], "content_sha256": "f" * 64}}
-    path.write_text(json.dumps({**cell, "submission": other}))
-    with pytest.raises(Rp1mError, match=r"bc-mlp-2-s0.json was trained on dataset ffffffffffff, but .* holds"):
+    # a finished cell of another dataset is neither reused nor mixed into this dataset's table: compared by
+    # its data's values where it recorded their hash (files another pyarrow wrote are the same data) ...
+    recorded = cell["submission"]["dataset"]
+    assert recorded["data_sha256"] == out["dataset"]["data_sha256"] is not None
+    def with_dataset(**hashes):
+        path.write_text(json.dumps({**cell, "submission": {**cell["submission"], "dataset": hashes}}))
+
+    with_dataset(**{**recorded, "content_sha256": "f" * 64})
+    assert benchmark.run_grid(settings)["rows"] == rows
+    with_dataset(**{**recorded, "data_sha256": "e" * 64})
+    with pytest.raises(Rp1mError, match=r"bc-mlp-2-s0.json was trained on dataset data_sha256 eeeeeeeeeeee, but .* holds"):
+        benchmark.run_grid(settings)
+    # ... else by its files' hash
+    with_dataset(id=recorded["id"], content_sha256="f" * 64)
+    with pytest.raises(Rp1mError, match=r"trained on dataset content_sha256 ffffffffffff, but .* holds"):
         benchmark.run_grid(settings)
 
 

@@ -75,12 +75,15 @@ def collection_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
 
 
 def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
-    """Returns a collection's size, songs, mean episode F1 and collection record (`dataset info`)."""
+    """Returns a collection's size, songs, mean episode F1, the numeric paths its expert computed with,
+    its data and file hashes, and its collection record (`dataset info`)."""
     ds = open_dataset(root, repo_id)
     table = episodes_table(root, repo_id)
     return {
         "root": str(ds.root), "episodes": ds.num_episodes, "frames": ds.num_frames,
         "songs": int(table["song_id"].nunique()), "f1_mean": float(table["f1"].mean()),
+        "numerics": sorted(set(table["numerics"]) - {""}) if "numerics" in table else [],
+        "data_sha256": data_sha256(ds.root), "content_sha256": content_sha256(ds.root),
         "collection": collection_info(root, repo_id),
     }
 
@@ -94,6 +97,36 @@ def content_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | 
     for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def data_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | None:
+    """Returns the sha256 of a dataset's frames as values, or None when it is not on this machine.
+
+    Each column's values in frame order and the features' dtypes and shapes, not the files' bytes
+    (`content_sha256`), which also carry the parquet writer's version (`created_by`) and how the
+    merge split the frames into files: the same data written by another pyarrow hashes the same.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    root = Path(root) if root else default_root(repo_id)
+    if not (root / "meta" / "info.json").exists():
+        return None
+    info = json.loads((root / "meta" / "info.json").read_text())
+    head = {"fps": info.get("fps"), "features": {k: [v.get("dtype"), v.get("shape")] for k, v in sorted(info["features"].items())}}
+    columns = {}  # name -> sha256 of its values so far
+    for path in sorted((root / "data").rglob("*.parquet")):  # chunk-000/file-000, ...: frame order
+        table = pq.read_table(path)
+        for name in table.column_names:
+            column = table.column(name).combine_chunks()
+            if pa.types.is_fixed_size_list(column.type) or pa.types.is_list(column.type):
+                column = column.flatten()
+            values = column.to_numpy(zero_copy_only=False)
+            columns.setdefault(name, hashlib.sha256(str(values.dtype).encode())).update(values.tobytes())
+    digest = hashlib.sha256(json.dumps(head, sort_keys=True).encode())
+    for name in sorted(columns):
+        digest.update(f"{name}:{columns[name].hexdigest()}".encode())
     return digest.hexdigest()
 
 

@@ -96,8 +96,8 @@ def check_checkpoint(data: dict, checkpoint: Path) -> Path:
 
 def check_against_checkpoint(data: dict, folder: Path) -> None:
     """Raises unless what the submission says the checkpoint is matches the checkpoint's own
-    hash-covered policy.json (policy, config, training songs, training seed, dataset id and content
-    hash), and unless the checkpoint's training songs stay out of the out-of-distribution split."""
+    hash-covered policy.json (policy, config, training songs, training seed, dataset id and its
+    file and data hashes), and unless the checkpoint's training songs stay out of the out-of-distribution split."""
     meta = read_meta(folder)
     claims = {
         "policy": (data["policy"], meta.get("policy")),
@@ -106,6 +106,7 @@ def check_against_checkpoint(data: dict, folder: Path) -> None:
         "seeds/train": (data["seeds"]["train"], meta.get("seed")),
         "dataset/id": (data["dataset"]["id"], meta.get("dataset")),
         "dataset/content_sha256": (data["dataset"]["content_sha256"], meta.get("dataset_sha256")),
+        "dataset/data_sha256": (data["dataset"].get("data_sha256"), meta.get("dataset_data_sha256")),
     }
     for field, (claimed, actual) in claims.items():
         if claimed != actual:

@@ -33,7 +33,7 @@ from policies.normalizer import Normalizer
 from rp1m_bench import precision
 from rp1m_bench.atomic import recover, write_json
 from rp1m_bench.checkpoint import load_optimizer, optimizer_tensors, state_tensors
-from rp1m_bench.dataset import content_sha256, dataset_root, episodes_table, open_dataset
+from rp1m_bench.dataset import content_sha256, data_sha256, dataset_root, episodes_table, open_dataset
 from rp1m_bench.dataset.frames import FrameStore, Horizons
 from rp1m_bench.errors import Rp1mError
 from rp1m_bench.evaluation import evaluate, mean_metrics
@@ -216,6 +216,7 @@ def _start(settings: TrainSettings) -> _Run:
                               num_training_steps=settings.steps)
     ema = make_ema(policy.parameters(), config.ema_power) if config.ema_power > 0 else None
     meta = {"dataset": dataset_id, "dataset_root": str(dataset.root), "dataset_sha256": content_sha256(dataset.root),
+            "dataset_data_sha256": data_sha256(dataset.root),
             "training_songs": songs,
             "episodes": len(episodes), "frames": len(store), "min_f1": settings.min_f1, "seed": settings.seed}
     run = _Run(settings, config, policy, optimizer, scheduler, ema, generator, store, accelerator, device, mixed,
