@@ -26,8 +26,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from record import REPO, provenance  # noqa: E402
 
-NUMPY_AVX512 = "AVX512F AVX512CD AVX512_KNL AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
-MODES = {"native": {}, "avx2": {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": NUMPY_AVX512}}
+from rp1m_bench.numerics import NUMPY_AVX512, PORTABLE_ENV  # noqa: E402
+
+MODES = {"native": {}, "avx2": PORTABLE_ENV}  # avx2: what `collect --numerics portable` starts its workers with
 # Other numeric paths this machine can take, to measure which ones a collection depends on without a
 # second CPU kind: OpenBLAS's AVX kernels without FMA, and numpy's dispatch without AVX2/FMA3.
 EMULATED = {"blas-sandybridge": {"OPENBLAS_CORETYPE": "Sandybridge"},
@@ -55,6 +56,7 @@ def measure(root: str) -> dict:
     for row in table.itertuples():
         actions = np.ascontiguousarray(cols["action"][cols["episode_index"] == row.episode_index])
         episodes.append({"song": row.song_id, "episode": int(row.episode_index), "f1": float(row.f1),
+                         "numerics": getattr(row, "numerics", None),  # what the collecting process computed with
                          "action_blocks": [_hash(actions[i:i + BLOCK]) for i in range(0, len(actions), BLOCK)]})
     return {"content_sha256": content_sha256(Path(root)), "data_sha256": data_sha256(Path(root)), "episodes": episodes,
             "blas": [{k: i.get(k) for k in ("internal_api", "version", "architecture")}
@@ -66,8 +68,9 @@ def run_mode(env: dict, songs: list[str], rollouts: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="rp1m-determinism-") as scratch:
         root = Path(scratch) / "rp1m"
         child = {**os.environ, **env, "RP1M_EXPERT_CACHE": str(Path(scratch) / "cache"), "OMP_NUM_THREADS": "1"}
+        # --numerics native: the mode's own paths (portable would start a worker with the pin instead)
         cli = [sys.executable, "-m", "rp1m_bench.cli", "collect", "--songs", *songs, "--rollouts", str(rollouts),
-               "--dart-noise", "0.05", "--workers", "1", "--root", str(root), "--json"]
+               "--dart-noise", "0.05", "--workers", "1", "--root", str(root), "--numerics", "native", "--json"]
         subprocess.run(cli, env=child, cwd=REPO, check=True, capture_output=True)
         out = subprocess.run([sys.executable, __file__, "--measure", str(root)], env=child, cwd=REPO, check=True,
                              capture_output=True, text=True)

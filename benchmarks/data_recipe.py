@@ -110,8 +110,8 @@ def check_dataset(arm: str, args) -> None:
         sys.exit(f"--dataset {args.dataset}: its collection failed on {len(info['errors'])} songs")
     expert, rollouts, dart, transpose = ARMS[arm]
     asked = asdict(Request([], rollouts, expert, 0, dart, transpose))
-    found = {k: v for k, v in asdict(Request.from_json(info["request"])).items() if k != "songs"}
-    if found != {k: v for k, v in asked.items() if k != "songs"}:
+    found = {k: v for k, v in asdict(Request.from_json(info["request"])).items() if k not in ("songs", "numerics")}
+    if found != {k: v for k, v in asked.items() if k not in ("songs", "numerics")}:  # the recipe, not the CPU paths
         sys.exit(f"--dataset {args.dataset} was collected with {found}, not arm {arm}'s recipe {asked}")
     missing = set(split_songs("train", args.songs)) - set(episodes_table(args.dataset)["song_id"])
     if missing:

@@ -8,6 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from rp1m_bench import numerics
 from rp1m_bench.atomic import write_json
 from rp1m_bench.config import parse_overrides
 from rp1m_bench.errors import Rp1mError
@@ -369,7 +370,7 @@ def _add_collect(sub) -> None:
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--ray-address", default=None, help="Ray cluster ('auto', an address, or 'local')")
     p.add_argument("--midi-dir", type=Path, default=None)
-    p.add_argument("--numerics", choices=["portable", "native"], default="portable",
+    p.add_argument("--numerics", choices=numerics.MODES, default="portable",
                    help="portable (default): the expert computes with OpenBLAS's and numpy's AVX2 paths on any "
                         "x86-64 CPU with AVX2 and FMA, so CPUs with and without AVX-512 collect the same data; "
                         "native: the CPU's own (AVX-512 where it has it)")

@@ -10,9 +10,12 @@ when the libraries load, so the pin applies to worker processes started with `wo
 
 from __future__ import annotations
 
+import os
 import platform
 from functools import lru_cache
 from pathlib import Path
+
+from rp1m_bench.errors import Rp1mError
 
 MODES = ("portable", "native")
 NUMPY_AVX512 = "AVX512F AVX512CD AVX512_KNL AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
@@ -21,7 +24,7 @@ PORTABLE_ENV = {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": NUMP
 
 def check_mode(mode: str) -> str:
     if mode not in MODES:
-        raise ValueError(f"numerics must be one of {', '.join(MODES)}, got {mode!r}")
+        raise Rp1mError(f"--numerics must be one of {', '.join(MODES)}, got {mode!r}")
     return mode
 
 
@@ -41,17 +44,22 @@ def pinnable() -> bool:
 
 
 def pinned(label: str) -> bool:
-    """Whether an `in_use` label is the pin's: OpenBLAS's Haswell kernels, numpy's AVX2 loops."""
-    parts = label.split()
-    return parts[-1] == "numpy:AVX2" and all(p == "openblas:Haswell" for p in parts[:-1])
+    """Whether an `in_use` label is the pin's: OpenBLAS's Haswell kernels as the only BLAS (at least
+    one), numpy's AVX2 loops."""
+    *blas, loops = label.split() or [""]
+    return loops == "numpy:AVX2" and bool(blas) and all(p == "openblas:Haswell" for p in blas)
 
 
-def worker_env(mode: str) -> dict[str, str]:
-    """The environment variables worker processes need for `mode`: the AVX2 pin under "portable"
+def worker_env(mode: str, remote: bool = False) -> dict[str, str]:
+    """The environment variables worker processes need for `mode`: under "portable" the AVX2 pin
     where it applies and this process does not already compute with it (an AVX2 CPU's native
-    paths are the pin's), and none otherwise."""
-    if check_mode(mode) == "native" or not pinnable() or pinned(in_use()):
+    paths are the pin's), always for `remote` workers (Ray: other machines, whatever this one is);
+    none under "native"."""
+    if check_mode(mode) == "native" or not (remote or (pinnable() and not pinned(in_use()))):
         return {}
+    if os.environ.get("NPY_ENABLE_CPU_FEATURES"):  # numpy refuses to start with both set
+        raise Rp1mError("NPY_ENABLE_CPU_FEATURES is set, and --numerics portable sets NPY_DISABLE_CPU_FEATURES: "
+                        "unset it, or collect with --numerics native")
     return dict(PORTABLE_ENV)
 
 
@@ -66,7 +74,8 @@ def in_use() -> str:
         from numpy.core._multiarray_umath import __cpu_features__
     from threadpoolctl import threadpool_info
 
-    blas = sorted(f"openblas:{i.get('architecture')}" for i in threadpool_info() if i.get("internal_api") == "openblas")
+    blas = sorted(f"{i.get('internal_api')}:{i.get('architecture')}" for i in threadpool_info()
+                  if i.get("user_api") == "blas")  # OpenBLAS, and MKL or BLIS where they are loaded
     on = {k for k, v in __cpu_features__.items() if v}
     widest = next((name for name, probe in (("AVX512", "AVX512F"), ("AVX2", "AVX2"), ("SSE4.2", "SSE42"),
                                             ("NEON", "NEON")) if probe in on), "baseline")

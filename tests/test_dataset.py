@@ -213,6 +213,30 @@ def test_shards_of_another_mujoco_release_are_not_reused(dataset_root, monkeypat
     assert request.shard_name(SONGS[0]) != here
 
 
+def test_collections_from_before_the_pin_read_as_native(dataset_root, tmp_path):
+    """A request recorded before `numerics` existed is a native one: its shards keep their names, and
+    its collection is complete for a native request (`--numerics native` extends it) and not a portable one."""
+    import dataclasses
+    import hashlib
+
+    import mujoco
+
+    from rp1m_bench.dataset.collect import Request, _is_complete
+
+    old = {"songs": SONGS[:2], "rollouts": 2, "expert": "expert:noise=0.01", "seed": 0, "dart_noise": 0.0,
+           "transpose": 0, "learner": None, "beta": 1.0, "dagger_round": -1}
+    native = Request.from_json(old)
+    assert native.numerics == "native"
+    key = json.dumps([SONGS[0], 2, "expert:noise=0.01", 0, mujoco.__version__])  # the names before the pin
+    assert native.shard_name(SONGS[0]) == f"midi_piece0_0-{hashlib.sha1(key.encode()).hexdigest()[:10]}"
+    root = tmp_path / "rp1m"
+    (root / "meta").mkdir(parents=True)
+    (root / "meta" / "rp1m_collection.json").write_text(json.dumps({"request": old, "errors": {}}))
+    assert _is_complete(root, native) and not _is_complete(root, dataclasses.replace(native, numerics="portable"))
+    (root / "meta" / "rp1m_collection.json").write_text(json.dumps({"request": {**old, "later": 1}, "errors": {}}))
+    assert not _is_complete(root, native)  # a request with fields this code does not know
+
+
 def test_episodes_name_their_numerics_and_a_worker_without_the_pin_refuses(dataset_root, songs_dir, tmp_path,
                                                                           monkeypatch):
     """`rp1m/numerics` names the paths the expert computed with; under `--numerics portable` a worker
@@ -246,8 +270,8 @@ def test_collection_on_an_avx512_process_starts_its_worker_with_the_pin(songs_di
 
 
 def test_the_data_hash_is_of_the_values_not_the_files(dataset_root, tmp_path):
-    """The same frames written again (another compression and row groups, as another pyarrow or merge
-    would) keep `data_sha256` and change `content_sha256`; one changed value changes both."""
+    """The same frames written again (another compression, row groups and split into files, as another
+    pyarrow or merge would) keep `data_sha256` and change `content_sha256`; one changed value changes it."""
     import shutil
 
     import pyarrow as pa
@@ -263,6 +287,11 @@ def test_the_data_hash_is_of_the_values_not_the_files(dataset_root, tmp_path):
     assert data_sha256(copy) == data_sha256(dataset_root) is not None
     assert content_sha256(copy) != content_sha256(dataset_root)
     table = pq.read_table(files[0])
+    half = table.num_rows // 2
+    pq.write_table(table.slice(0, half), files[0])
+    pq.write_table(table.slice(half), files[0].with_name(files[0].stem + "a.parquet"))  # sorts right after it
+    assert data_sha256(copy) == data_sha256(dataset_root)
+    files[0].with_name(files[0].stem + "a.parquet").unlink()
     reward = table.column("next.reward").to_numpy().copy()
     reward[3] += 1.0
     pq.write_table(table.set_column(table.schema.get_field_index("next.reward"), "next.reward",

@@ -5,6 +5,7 @@ import os
 import pytest
 
 from rp1m_bench import numerics
+from rp1m_bench.errors import Rp1mError
 from rp1m_bench.parallel import fan_out
 
 x86_avx2 = pytest.mark.skipif(not numerics.pinnable(), reason="the AVX2 pin is for x86-64 CPUs with AVX2 and FMA")
@@ -29,7 +30,13 @@ def test_the_label_reads_the_kernels_a_process_loaded():
 
 
 @x86_avx2
-def test_a_worker_started_with_the_pin_computes_with_it():
+def test_a_worker_started_with_the_pin_computes_with_it(monkeypatch):
+    """Where the caller's paths are others (here: OpenBLAS's Sandybridge kernels and numpy without AVX2,
+    as an AVX-512 CPU's would be), a worker started with the pin computes with the pin's."""
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Sandybridge")
+    monkeypatch.setenv("NPY_DISABLE_CPU_FEATURES", "AVX2 FMA3 " + numerics.NUMPY_AVX512)
+    _, other = in_a_worker({"RP1M_TEST_WORKER": "1"})  # any variable: a worker process, not this one
+    assert not numerics.pinned(other) and "numpy:AVX2" not in other, other
     _, label = in_a_worker(numerics.PORTABLE_ENV)
     assert numerics.pinned(label), label
 
@@ -44,11 +51,17 @@ def test_the_pin_is_asked_for_only_where_this_process_lacks_it(monkeypatch):
     monkeypatch.setattr(numerics, "pinnable", lambda: False)
     monkeypatch.setattr(numerics, "in_use", lambda: "openblas:neoversen1 numpy:NEON")
     assert numerics.worker_env("portable") == {}  # an ARM CPU: nothing to pin
-    with pytest.raises(ValueError, match="numerics"):
+    assert numerics.worker_env("portable", remote=True) == numerics.PORTABLE_ENV  # Ray: other machines
+    with pytest.raises(Rp1mError, match="--numerics must be one of portable, native, got 'fast'"):
         numerics.worker_env("fast")
+    monkeypatch.setenv("NPY_ENABLE_CPU_FEATURES", "AVX2")
+    with pytest.raises(Rp1mError, match="NPY_ENABLE_CPU_FEATURES"):
+        numerics.worker_env("portable", remote=True)
 
 
 def test_pinned_labels():
     assert numerics.pinned("openblas:Haswell openblas:Haswell numpy:AVX2")
     assert not numerics.pinned("openblas:Haswell openblas:SkylakeX numpy:AVX2")
     assert not numerics.pinned("openblas:Haswell numpy:AVX512")
+    assert not numerics.pinned("numpy:AVX2") and not numerics.pinned("")  # no OpenBLAS: MKL's or none
+    assert not numerics.pinned("mkl:None openblas:Haswell numpy:AVX2")

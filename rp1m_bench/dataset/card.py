@@ -89,10 +89,10 @@ def card_text(root: Path | None = None, repo_id: str = F.REPO_ID) -> str:
          "- no DART noise: `action` is what was executed (any noise in the expert spec is in the labels)"),
         (f"- transposition: rollouts after a song's first play it shifted by up to ±{request['transpose']} "
          "semitones (per-episode `rp1m/transpose`)" if request.get("transpose") else "- no transposition"),
-        *([(f"- numerics: the expert computed with `{', '.join(sorted(set(table['numerics']) - {''}))}` "
+        *([(f"- numerics: the expert computed with `{', '.join(sorted(set(table['numerics'].fillna('')) - {''}))}` "
             f"(`--numerics {request.get('numerics', 'native')}`; per-episode `rp1m/numerics`): the same "
             "song, seed and code give the same data wherever those are the paths")]
-          if "numerics" in table and set(table["numerics"]) - {""} else []),
+          if "numerics" in table and set(table["numerics"].fillna("")) - {""} else []),
         "- control step 0.05 s (physics 0.005 s), tempo stretch 1.25, silence trimmed, gravity compensation, "
         "goal lookahead 10, episodes chunked at 550 steps" if settings else "- settings: see meta/rp1m_collection.json",
         "",

@@ -289,8 +289,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
         raise Rp1mError(f"--transpose is at most 12 semitones (one octave), got {transpose}")
     if not songs:
         raise Rp1mError("no songs to collect")
-    if numerics_mode not in numerics.MODES:
-        raise Rp1mError(f"--numerics must be one of {', '.join(numerics.MODES)}, got {numerics_mode!r}")
+    numerics.check_mode(numerics_mode)
     expert = expert or default_expert(dart_noise)
     make_actor(expert)  # a bad expert spec fails here, once, not in every worker
     if learner:
@@ -323,7 +322,7 @@ def collect(songs: list[str], rollouts: int = 2, expert: str | None = None,
              for s in songs if s not in marks}
     with progress_bar(progress and bool(tasks), f"collect {len(tasks)} songs × {rollouts}", len(tasks)) as advance:
         for song, out in fan_out(_collect_song_safely, tasks, workers, ray_address,
-                                 env=numerics.worker_env(numerics_mode) if tasks else None):
+                                 env=numerics.worker_env(numerics_mode, remote=bool(ray_address)) if tasks else None):
             if isinstance(out, Exception):
                 out = {"error": f"{song}: {out}"}
             if "error" in out:

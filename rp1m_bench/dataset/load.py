@@ -82,7 +82,7 @@ def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     return {
         "root": str(ds.root), "episodes": ds.num_episodes, "frames": ds.num_frames,
         "songs": int(table["song_id"].nunique()), "f1_mean": float(table["f1"].mean()),
-        "numerics": sorted(set(table["numerics"]) - {""}) if "numerics" in table else [],
+        "numerics": sorted(set(table["numerics"].fillna("")) - {""}) if "numerics" in table else [],
         "data_sha256": data_sha256(ds.root), "content_sha256": content_sha256(ds.root),
         "collection": collection_info(root, repo_id),
     }
@@ -106,6 +106,7 @@ def data_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | Non
     Each column's values in frame order and the features' dtypes and shapes, not the files' bytes
     (`content_sha256`), which also carry the parquet writer's version (`created_by`) and how the
     merge split the frames into files: the same data written by another pyarrow hashes the same.
+    The frames only: the per-episode metadata (meta/episodes: song ids, F1) and tasks are not in it.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -123,6 +124,8 @@ def data_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | Non
             if pa.types.is_fixed_size_list(column.type) or pa.types.is_list(column.type):
                 column = column.flatten()
             values = column.to_numpy(zero_copy_only=False)
+            if values.dtype == object:  # would hash pointers; the RP1M features are all numbers
+                raise Rp1mError(f"{path}: column {name!r} is not numeric ({column.type}); data_sha256 hashes numbers")
             columns.setdefault(name, hashlib.sha256(str(values.dtype).encode())).update(values.tobytes())
     digest = hashlib.sha256(json.dumps(head, sort_keys=True).encode())
     for name in sorted(columns):
