@@ -19,6 +19,14 @@
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_mj41/dart-k8/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_mj41/dart-k8/rp1m --no-collect \
 #       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --runs runs/grid_hf20 --results benchmarks/results/grid_handframe
+# That table's dataset (its content_sha256, a hash of the files) reproduced only on AMD EPYC family 25 model 17 and
+# only under the pyarrow of its day (README, dataset). A second table on the same recipe and budgets,
+# benchmarks/results/grid_portable, is compared by data_sha256 (the values) and collected with --numerics portable
+# (collect's default since fb50fc8), so that any x86-64 CPU with AVX2 and FMA whose collection has its data_sha256
+# (grid_portable/table.json) can add cells:
+#   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_portable/rp1m
+#   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_portable/rp1m --no-collect \
+#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --runs runs/grid_portable --results benchmarks/results/grid_portable
 bc-mlp:
   steps: 20000
   seeds: [0, 1]
