@@ -300,6 +300,25 @@ def test_the_data_hash_is_of_the_values_not_the_files(dataset_root, tmp_path):
     assert data_sha256(tmp_path / "missing") is None
 
 
+def test_the_hashes_are_computed_once_while_the_files_stay(dataset_root, tmp_path, monkeypatch):
+    """`benchmark` and each cell's `train` ask for the same hashes: the files are read once, and again
+    when a data file changes."""
+    import shutil
+
+    from rp1m_bench.dataset import load
+
+    copy = tmp_path / "copy" / "rp1m"
+    shutil.copytree(dataset_root, copy)
+    calls = []
+    real = load._data_sha256
+    monkeypatch.setattr(load, "_data_sha256", lambda root: calls.append(root) or real(root))
+    first = data_sha256(copy)
+    assert data_sha256(copy) == first and len(calls) == 1
+    path = sorted((copy / "data").rglob("*.parquet"))[0]
+    path.write_bytes(path.read_bytes())  # the same bytes, a new mtime: read again
+    assert data_sha256(copy) == first and len(calls) == 2
+
+
 def test_bad_song_fails_alone(tmp_path, songs_dir):
     (songs_dir / "broken.mid").write_bytes(b"MThd not really")
     result = collect([SONGS[3], "midi:broken#0"], rollouts=1, expert="none", root=tmp_path / "rp1m",

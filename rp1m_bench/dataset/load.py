@@ -88,11 +88,28 @@ def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     }
 
 
+_HASHES: dict[tuple, str] = {}  # (kind, files' paths, sizes, mtimes) -> hash, within a process
+
+
+def _memo(kind: str, root: Path, compute) -> str:
+    """`compute()`, remembered while none of the dataset's info and data files changed (size, mtime):
+    `benchmark` and each cell's `train` ask for the same dataset's hashes (~30 s at 600k frames)."""
+    files = [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]
+    key = (kind, str(root.resolve()), *((str(p), p.stat().st_size, p.stat().st_mtime_ns) for p in files))
+    if key not in _HASHES:
+        _HASHES[key] = compute()
+    return _HASHES[key]
+
+
 def content_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | None:
     """Returns the sha256 of a dataset's info and data files, or None when it is not on this machine."""
-    root = dataset_root(root, repo_id)
+    root = Path(root) if root else default_root(repo_id)
     if not (root / "meta" / "info.json").exists():
         return None
+    return _memo("files", root, lambda: _content_sha256(root))
+
+
+def _content_sha256(root: Path) -> str:
     digest = hashlib.sha256()
     for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
         digest.update(str(path.relative_to(root)).encode())
@@ -108,12 +125,16 @@ def data_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | Non
     merge split the frames into files: the same data written by another pyarrow hashes the same.
     The frames only: the per-episode metadata (meta/episodes: song ids, F1) and tasks are not in it.
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     root = Path(root) if root else default_root(repo_id)
     if not (root / "meta" / "info.json").exists():
         return None
+    return _memo("data", root, lambda: _data_sha256(root))
+
+
+def _data_sha256(root: Path) -> str:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     info = json.loads((root / "meta" / "info.json").read_text())
     head = {"fps": info.get("fps"), "features": {k: [v.get("dtype"), v.get("shape")] for k, v in sorted(info["features"].items())}}
     columns = {}  # name -> sha256 of its values so far
