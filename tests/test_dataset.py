@@ -314,7 +314,7 @@ def test_the_hashes_are_computed_once_while_the_files_stay(dataset_root, tmp_pat
     monkeypatch.setattr(load, "_data_sha256", lambda root: calls.append(root) or real(root))
     first = data_sha256(copy)
     assert data_sha256(copy) == first and len(calls) == 1
-    path = sorted((copy / "data").rglob("*.parquet"))[0]
+    path = min((copy / "data").rglob("*.parquet"))
     path.write_bytes(path.read_bytes())  # the same bytes, a new mtime: read again
     assert data_sha256(copy) == first and len(calls) == 2
 
