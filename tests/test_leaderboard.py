@@ -409,10 +409,20 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     assert "BC-MLP (paper) | ID | 0.529" in text and "as reported, not re-measured" in text and "| none | 0.050 | 0.020 |" in text
     assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
     assert f"| {mujoco.__version__} |" in table  # the physics that scored each row
+    assert f"| data {honest['dataset']['data_sha256'][:8]} |" in table  # what it trained on
     record = board / "verified" / "measured.json"  # a record from before the release was recorded
     old = json.loads(record.read_text())
     record.write_text(json.dumps({**old, "code_version": {k: v for k, v in old["code_version"].items() if k != "mujoco"}}))
     assert "| ≤ 4.0.1 |" in render(board)[0].read_text().split("## ")[0]
+
+
+def test_a_row_names_its_dataset_by_the_values_hash_else_the_files():
+    from rp1m_bench.leaderboard.render import dataset_label
+
+    values, files = "3b0c05ac" + "0" * 56, "fe4e1458" + "1" * 56
+    assert dataset_label({"id": "rp1m@x", "content_sha256": files, "data_sha256": values}) == "data 3b0c05ac"
+    assert dataset_label({"id": "rp1m@x", "content_sha256": files}) == "files fe4e1458"
+    assert dataset_label({"id": "rp1m@x", "content_sha256": None}) == "-"
 
 
 def test_verify_writes_the_record_the_page_shows(world, tmp_path):

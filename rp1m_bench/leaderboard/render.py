@@ -15,7 +15,9 @@ from rp1m_bench.render.figures import plot_f1_vs_songs
 COLUMNS = [  # key, header, numeric
     ("method", "method", False), ("policy", "policy", False), ("songs", "training songs", True),
     ("id_f1", "in-distribution F1", True), ("ood_f1", "out-of-distribution F1", True),
-    ("ood_onset_f1", "OOD onset F1", True), ("inference", "inference", False), ("code", "code", False),
+    ("ood_onset_f1", "OOD onset F1", True),
+    ("dataset", "dataset", False),  # what it trained on, as its checkpoint records: rows of one hash compare
+    ("inference", "inference", False), ("code", "code", False),
     ("mujoco", "MuJoCo", False),  # the physics that scored it: F1 moves a little between releases
     ("file", "submission", False),  # its name carries the recipe of a grid's cell (e.g. -dart-k8-)
 ]
@@ -60,6 +62,18 @@ def record_problem(record: dict | None, submission_sha256: str) -> str | None:
     return None
 
 
+def dataset_label(dataset: dict) -> str:
+    """A submission's training data in a few characters: "data " and its values' hash (`data_sha256`,
+    the same for the same frames on any install) where it has one, else "files " and its files' hash
+    (submissions from before the values were hashed), else "-". Two rows compare on one dataset only
+    when their labels are equal; the label is the checkpoint's claim, not re-measured."""
+    if dataset.get("data_sha256"):
+        return f"data {dataset['data_sha256'][:8]}"
+    if dataset.get("content_sha256"):
+        return f"files {dataset['content_sha256'][:8]}"
+    return "-"
+
+
 def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
     """Returns (verified rows, unverified submissions) of `folder/submissions`: a row shows what its
     verification record measured (best out-of-distribution F1 first), never what was claimed; a
@@ -81,6 +95,7 @@ def leaderboard_rows(folder: Path) -> tuple[list[dict], list[dict]]:
             # as measured: the page rounds once, to 3 places (rounding to 4 first showed 0.2515 as 0.252)
             "id_f1": measured["in_distribution"]["f1"], "ood_f1": measured["out_of_distribution"]["f1"],
             "ood_onset_f1": measured["out_of_distribution"].get("onset_f1", float("nan")),
+            "dataset": dataset_label(data["dataset"]),
             "inference": data["inference"] or "-",
             "code": record["code_version"].get("git") or record["code_version"]["rp1m_bench"],
             "mujoco": scored_under(record) or "≤ 4.0.1",  # records before the release was recorded
@@ -198,7 +213,10 @@ def render(folder: Path = Path("leaderboard")) -> list[Path]:
         "Key-press F1 (RoboPianist's per-step metric) on the 12 in-distribution and 20 out-of-distribution",
         "songs, **as measured by the verification record** of each submission (`verified/`), never as claimed;",
         f"every episode is seeded from the benchmark's evaluation seed {EVAL_SEED}.",
-        "`rp1m-bench leaderboard render` builds this page and `index.html`.", "",
+        "`rp1m-bench leaderboard render` builds this page and `index.html`. The dataset column is what each",
+        "checkpoint says it trained on: `data` and the hash of its frames' values (equal for the same frames",
+        "on any install), or `files` and the hash of its files (older submissions); rows compare as methods",
+        "on the same data only where it is equal.", "",
         "| " + " | ".join(h for _, h, _ in COLUMNS) + " |",
         "|" + "|".join("---:" if num else "---" for _, _, num in COLUMNS) + "|",
     ]
