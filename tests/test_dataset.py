@@ -309,14 +309,20 @@ def test_the_hashes_are_computed_once_while_the_files_stay(dataset_root, tmp_pat
 
     copy = tmp_path / "copy" / "rp1m"
     shutil.copytree(dataset_root, copy)
-    calls = []
-    real = load._data_sha256
+    calls, files = [], []
+    real, real_files = load._data_sha256, load._content_sha256
     monkeypatch.setattr(load, "_data_sha256", lambda root: calls.append(root) or real(root))
-    first = data_sha256(copy)
-    assert data_sha256(copy) == first and len(calls) == 1
+    monkeypatch.setattr(load, "_content_sha256", lambda root: files.append(root) or real_files(root))
+    first, first_files = data_sha256(copy), load.content_sha256(copy)
+    assert data_sha256(copy) == first and load.content_sha256(copy) == first_files and len(calls) == len(files) == 1
     path = min((copy / "data").rglob("*.parquet"))
     path.write_bytes(path.read_bytes())  # the same bytes, a new mtime: read again
     assert data_sha256(copy) == first and len(calls) == 2
+    extra = path.with_name(path.stem + "a.parquet")  # a file more (an appended round): read again
+    extra.write_bytes(path.read_bytes())
+    assert data_sha256(copy) != first and len(calls) == 3
+    extra.unlink()
+    assert load.content_sha256(tmp_path / "missing") is None
 
 
 def test_bad_song_fails_alone(tmp_path, songs_dir):

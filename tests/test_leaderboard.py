@@ -410,6 +410,7 @@ def test_the_page_shows_what_was_measured_not_what_was_claimed(world, tmp_path):
     assert "evaluation seed 0" in text and "--records leaderboard/verified" in text
     assert f"| {mujoco.__version__} |" in table  # the physics that scored each row
     assert f"| data {honest['dataset']['data_sha256'][:8]} |" in table  # what it trained on
+    assert f'"dataset": "data {honest["dataset"]["data_sha256"][:8]}"' in page.read_text()  # and on the page
     record = board / "verified" / "measured.json"  # a record from before the release was recorded
     old = json.loads(record.read_text())
     record.write_text(json.dumps({**old, "code_version": {k: v for k, v in old["code_version"].items() if k != "mujoco"}}))
@@ -422,6 +423,7 @@ def test_a_row_names_its_dataset_by_the_values_hash_else_the_files():
     values, files = "3b0c05ac" + "0" * 56, "fe4e1458" + "1" * 56
     assert dataset_label({"id": "rp1m@x", "content_sha256": files, "data_sha256": values}) == "data 3b0c05ac"
     assert dataset_label({"id": "rp1m@x", "content_sha256": files}) == "files fe4e1458"
+    assert dataset_label({"id": "rp1m@x", "content_sha256": files, "data_sha256": None}) == "files fe4e1458"
     assert dataset_label({"id": "rp1m@x", "content_sha256": None}) == "-"
 
 

@@ -88,14 +88,19 @@ def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     }
 
 
-_HASHES: dict[tuple, str] = {}  # (kind, files' paths, sizes, mtimes) -> hash, within a process
+_HASHES: dict[tuple, str] = {}  # (kind, root, each file's name and stat) -> hash, within a process
 
 
 def _memo(kind: str, root: Path, compute) -> str:
-    """`compute()`, remembered while none of the dataset's info and data files changed (size, mtime):
+    """`compute()`, remembered while the dataset's info and data files are the same files, unchanged
+    (name, size, inode, mtime, ctime: a copy that keeps the mtime still gets a new ctime):
     `benchmark` and each cell's `train` ask for the same dataset's hashes (~30 s at 600k frames)."""
-    files = [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]
-    key = (kind, str(root.resolve()), *((str(p), p.stat().st_size, p.stat().st_mtime_ns) for p in files))
+    root = root.resolve()
+    key = [kind, str(root)]
+    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
+        st = path.stat()
+        key.append((path.relative_to(root).as_posix(), st.st_size, st.st_ino, st.st_mtime_ns, st.st_ctime_ns))
+    key = tuple(key)
     if key not in _HASHES:
         _HASHES[key] = compute()
     return _HASHES[key]
