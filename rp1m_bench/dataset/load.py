@@ -88,6 +88,11 @@ def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     }
 
 
+def _dataset_files(root: Path) -> list[Path]:
+    """The files that hold a dataset's frames: meta/info.json, then the data parquet files in frame order."""
+    return [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]
+
+
 _HASHES: dict[tuple, str] = {}  # (kind, root, each file's name and stat) -> hash, within a process
 
 
@@ -97,7 +102,7 @@ def _memo(kind: str, root: Path, compute) -> str:
     `benchmark` and each cell's `train` ask for the same dataset's hashes (~30 s at 600k frames)."""
     root = root.resolve()
     key = [kind, str(root)]
-    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
+    for path in _dataset_files(root):
         st = path.stat()
         key.append((path.relative_to(root).as_posix(), st.st_size, st.st_ino, st.st_mtime_ns, st.st_ctime_ns))
     key = tuple(key)
@@ -116,7 +121,7 @@ def content_sha256(root: Path | None = None, repo_id: str = F.REPO_ID) -> str | 
 
 def _content_sha256(root: Path) -> str:
     digest = hashlib.sha256()
-    for path in [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]:
+    for path in _dataset_files(root):
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -143,7 +148,7 @@ def _data_sha256(root: Path) -> str:
     info = json.loads((root / "meta" / "info.json").read_text())
     head = {"fps": info.get("fps"), "features": {k: [v.get("dtype"), v.get("shape")] for k, v in sorted(info["features"].items())}}
     columns = {}  # name -> sha256 of its values so far
-    for path in sorted((root / "data").rglob("*.parquet")):  # chunk-000/file-000, ...: frame order
+    for path in _dataset_files(root)[1:]:  # the parquet files, chunk-000/file-000, ...: frame order
         table = pq.read_table(path)
         for name in table.column_names:
             column = table.column(name).combine_chunks()
