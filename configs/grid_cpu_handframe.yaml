@@ -36,6 +36,12 @@ bet:
   batch_size: 512
   seeds: [0]
   overrides: {goal_window: 12}
+dp-u:
+  steps: 1000
+  batch_size: 256
+  seeds: [0]
+  overrides: {lr_warmup_steps: 100, goal_window: 12}   # Chi's batch 256; 256k samples: the 81.7M-parameter U-Net trains at
+  # ~52 samples/s in float32 on 2 cores of AMD EPYC family 25 model 1 (the cell records its rate), ~80 min; 2M samples would be ~11 h
 dp-t:
   steps: 2000
   batch_size: 1024
