@@ -8,6 +8,7 @@ demo: setup
 	.venv/bin/rp1m-bench demo
 
 test: setup
+	.venv/bin/ruff check --quiet .
 	.venv/bin/python -m pytest -q
 
 test-slow: setup

@@ -19,10 +19,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 warnings.filterwarnings("ignore")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from record import REPO, provenance  # noqa: E402
-
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from record import REPO, provenance  # noqa: E402
 
 from rp1m_bench.env import EnvConfig, PianoEnv  # noqa: E402
 from rp1m_bench.env.scene import N_SUBSTEPS  # noqa: E402
