@@ -26,7 +26,7 @@
 # (grid_portable/table.json) can add cells:
 #   rp1m-bench collect --songs 150 --rollouts 8 --dart-noise 0.05 --root runs/r8_portable/rp1m
 #   rp1m-bench benchmark --budgets configs/grid_cpu_handframe.yaml --root runs/r8_portable/rp1m --no-collect \
-#       --policies bc-mlp bet dp-t --songs 12 25 50 100 150 --runs runs/grid_portable --results benchmarks/results/grid_portable
+#       --policies bc-mlp bet dp-t dp-u --songs 12 25 50 100 150 --runs runs/grid_portable --results benchmarks/results/grid_portable
 bc-mlp:
   steps: 20000
   seeds: [0, 1]
@@ -40,8 +40,9 @@ dp-u:
   steps: 1000
   batch_size: 256
   seeds: [0]
-  overrides: {lr_warmup_steps: 100, goal_window: 12}   # Chi's batch 256; 256k samples: the 81.7M-parameter U-Net trains at
-  # ~52 samples/s in float32 on 2 cores of AMD EPYC family 25 model 1 (the cell records its rate), ~80 min; 2M samples would be ~11 h
+  overrides: {lr_warmup_steps: 100, goal_window: 12}   # Chi's batch 256: 256k samples, an eighth of DP-T's 2.05M, so its row
+  # is not sample-matched. The U-Net with the hand frame has 90.8M parameters (81.7M without); on 2 cores of AMD EPYC family
+  # 25 model 1 it trains at ~41 samples/s in float32 (the cell records its rate), ~100 min plus scoring; 2M samples would be ~14 h
 dp-t:
   steps: 2000
   batch_size: 1024
