@@ -88,9 +88,14 @@ def dataset_info(root: Path | None = None, repo_id: str = F.REPO_ID) -> dict:
     }
 
 
+def _parquet_files(root: Path) -> list[Path]:
+    """A dataset's data parquet files in frame order (chunk-000/file-000, ...)."""
+    return sorted((root / "data").rglob("*.parquet"))
+
+
 def _dataset_files(root: Path) -> list[Path]:
-    """The files that hold a dataset's frames: meta/info.json, then the data parquet files in frame order."""
-    return [root / "meta" / "info.json", *sorted((root / "data").rglob("*.parquet"))]
+    """The files that hold a dataset's frames: meta/info.json, then the data parquet files."""
+    return [root / "meta" / "info.json", *_parquet_files(root)]
 
 
 _HASHES: dict[tuple, str] = {}  # (kind, root, each file's name and stat) -> hash, within a process
@@ -148,7 +153,7 @@ def _data_sha256(root: Path) -> str:
     info = json.loads((root / "meta" / "info.json").read_text())
     head = {"fps": info.get("fps"), "features": {k: [v.get("dtype"), v.get("shape")] for k, v in sorted(info["features"].items())}}
     columns = {}  # name -> sha256 of its values so far
-    for path in _dataset_files(root)[1:]:  # the parquet files, chunk-000/file-000, ...: frame order
+    for path in _parquet_files(root):
         table = pq.read_table(path)
         for name in table.column_names:
             column = table.column(name).combine_chunks()
